@@ -1,0 +1,314 @@
+"""The E3 episode loop, shared by every variant (E3.md, "Episode").
+
+Steps: 1 reach A, 2 reach B, 3 reach C, 4 return to A (memory), 5 the midpoint of A and B
+(memory). A and B are occluded once step 3 ends. At every decision point the agent gets the
+current real frames of both cameras; perception finds the visible targets; agents with memory
+fuse them into the anchor memory; the goal is resolved from what the variant may know; the
+agent plans; the simulator executes; the anchor is FK of the measured configuration.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from alp3d_core.agents import Agent, CEMAgent, GreedyAgent, MCTSAgent
+from alp3d_core.bridge import KinematicBridge
+from alp3d_core.config import AgentConfig, SceneConfig, config_to_dict
+from alp3d_core.events import (
+    AnchorUpdated,
+    Emitter,
+    EpisodeEnded,
+    EpisodeStarted,
+    EventSink,
+    MemoryUpdated,
+    Perceived,
+    RealFrame,
+    StepEnded,
+    StepStarted,
+)
+from alp3d_core.memory import AnchorMemory, StepAnchor
+from alp3d_core.perception import Percept, perceive
+from alp3d_core.samplers import make_sampler
+from alp3d_core.scene import LABELS, E3Scene, build_scene
+from alp3d_core.scorers import ExactScorer, Goal, HybridScorer, Scorer, SemanticScorer
+from alp3d_core.simulator import CAMERAS, Simulator
+from alp3d_core.targets import EpisodeTargets, episode_rng, sample_targets
+from alp3d_core.world_models import GeometricOracle, MuJoCoWorldModel, WorldModel, observe
+
+__all__ = [
+    "EXTRA_THRESHOLDS",
+    "STEPS",
+    "EpisodeResult",
+    "StepResult",
+    "make_agent",
+    "make_scorer",
+    "make_world_model",
+    "run_episode",
+]
+
+F64 = NDArray[np.float64]
+MIDPOINT = "AB-mid"
+# (step, goal, memory required): E3.md
+STEPS: tuple[tuple[int, str, bool], ...] = (
+    (1, "A", False), (2, "B", False), (3, "C", False), (4, "A", True), (5, MIDPOINT, True))
+OCCLUDE_AFTER_STEP = 3
+OCCLUDED = ("A", "B")
+EXTRA_THRESHOLDS = (0.025, 0.02)  # E3.md: report success at 2.5 cm and 2 cm too
+
+
+@dataclass(frozen=True, slots=True)
+class StepResult:
+    """One step's outcome, measured at the true TCP against the true goal."""
+
+    step: int
+    success: bool
+    final_distance_m: float
+    min_distance_m: float
+    actions: int
+    memory_required: bool
+    goal_known: bool
+
+    def success_at(self, threshold_m: float) -> bool:
+        """Success at another radius."""
+        return self.final_distance_m <= threshold_m
+
+    def to_dict(self) -> dict[str, object]:
+        """The results-file form (E3.md)."""
+        return dataclasses.asdict(self)
+
+
+@dataclass(frozen=True, slots=True)
+class EpisodeResult:
+    """One episode of one variant."""
+
+    variant: str
+    seed: int
+    episode: int
+    steps: tuple[StepResult, ...]
+    targets: dict[str, list[float]] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, object]:
+        """The results-file form (E3.md)."""
+        return {"seed": self.seed, "episode": self.episode, "targets": self.targets,
+                "steps": [s.to_dict() for s in self.steps]}
+
+
+def make_world_model(name: str, scene: E3Scene) -> WorldModel:
+    """The world model called ``name``."""
+    if name == "geometric":
+        return GeometricOracle(scene.T_cam_tcp)
+    if name == "mujoco":
+        return MuJoCoWorldModel(scene)
+    if name == "latent":
+        from alp3d_core.latent import load_latent_world_model
+
+        return load_latent_world_model(scene)
+    raise ValueError(f"unknown world model {name!r}")
+
+
+def make_scorer(name: str, world_model: WorldModel) -> Scorer:
+    """The scorer called ``name``."""
+    if name == "exact":
+        return ExactScorer()
+    if name == "semantic":
+        return SemanticScorer()
+    if name == "hybrid":
+        return HybridScorer()
+    if name == "latent":
+        from alp3d_core.latent import LatentScorer
+
+        return LatentScorer(world_model)
+    raise ValueError(f"unknown scorer {name!r}")
+
+
+def make_agent(config: AgentConfig, *, scene: E3Scene, bridge: KinematicBridge,
+               rng: np.random.Generator, emitter: Emitter | None = None,
+               world_model: WorldModel | None = None) -> tuple[Agent, WorldModel]:
+    """The agent of ``config.variant`` with its sampler, world model and scorer."""
+    wm = world_model or make_world_model(config.world_model, scene)
+    kwargs = dict(bridge=bridge, sampler=make_sampler(config.sampler, bridge), world_model=wm,
+                  scorer=make_scorer(config.scorer, wm), rng=rng, emitter=emitter)
+    if config.variant in ("greedy", "greedy-memory"):
+        return GreedyAgent(config, **kwargs), wm  # type: ignore[arg-type]
+    if config.variant == "cem-memory":
+        return CEMAgent(config, **kwargs), wm  # type: ignore[arg-type]
+    if config.variant == "mcts-d1":
+        config = dataclasses.replace(config, mcts=dataclasses.replace(config.mcts, depth=1))
+    return MCTSAgent(config, **kwargs), wm
+
+
+def _true_goal(label: str, targets: dict[str, F64]) -> F64:
+    if label == MIDPOINT:
+        return (targets["A"] + targets["B"]) / 2.0
+    return targets[label]
+
+
+def _resolve_goal(label: str, percepts: dict[str, Percept],
+                  memory: AnchorMemory | None) -> Goal | None:
+    """The goal as this agent can know it: from memory, or from the current frames only."""
+    parts = ("A", "B") if label == MIDPOINT else (label,)
+    positions = []
+    c2w = None
+    for p in parts:
+        if memory is not None:
+            pos = memory.lookup(p)
+            anchor = memory.targets.get(p)
+            c2w = None if anchor is None else anchor.c2w
+        else:
+            pos = percepts[p].position if p in percepts else None
+            c2w = percepts[p].c2w if p in percepts else None
+        if pos is None:
+            return None
+        positions.append(pos)
+    return Goal(position=np.mean(positions, axis=0), label=None if label == MIDPOINT else label,
+                c2w=None if label == MIDPOINT else c2w)
+
+
+class EpisodeRunner:
+    """Runs one E3 episode step by step; the live debugger drives it one action at a time."""
+
+    def __init__(self, config: AgentConfig, seed: int, episode: int, *,
+                 scene_config: SceneConfig | None = None, sinks: Sequence[EventSink] = (),
+                 scene: E3Scene | None = None, targets: EpisodeTargets | None = None) -> None:
+        self.config = config
+        self.seed, self.episode = int(seed), int(episode)
+        self.scene = scene or build_scene(scene_config)
+        self.bridge = KinematicBridge(self.scene)
+        self.targets = targets or sample_targets(self.scene, seed, episode, self.bridge)
+        self.emitter = Emitter(sinks)
+        self._emit = self.emitter.emit if self.emitter.active else None
+        self.agent, self.world_model = make_agent(
+            config, scene=self.scene, bridge=self.bridge, rng=episode_rng(seed, episode, 1),
+            emitter=self.emitter)
+        self.sim = Simulator(self.scene, self.targets.positions)
+        self.memory = AnchorMemory() if config.uses_memory else None
+        self.results: list[StepResult] = []
+        self.actions_total = 0
+        self.agent.reset(self.sim.q)
+        if self._emit:
+            labels = tuple(LABELS)
+            self._emit(EpisodeStarted(
+                seed=self.seed, episode=self.episode, variant=config.variant, labels=labels,
+                targets=np.stack([self.targets.positions[k] for k in labels]),
+                config_json=json.dumps({"agent": config_to_dict(config),
+                                        "scene": config_to_dict(self.scene.config)},
+                                       sort_keys=True)))
+
+    # -- one decision point --------------------------------------------------------------------
+    def _observe(self, label: str) -> Goal | None:
+        frames = self.sim.observe(CAMERAS, rgb=self.emitter.frames_wanted)
+        cfg = self.scene.config
+        percepts = perceive(frames.values(), min_pixels=cfg.min_visible_pixels,
+                            radius=cfg.target_radius_m)
+        emit = self._emit
+        if emit:
+            if self.emitter.frames_wanted:
+                for cam, f in frames.items():
+                    assert f.intrinsics is not None
+                    emit(RealFrame(camera=cam, c2w=f.c2w, intrinsics=f.intrinsics, rgb=f.rgb,
+                                   depth=f.depth, segmentation=f.segmentation))
+            labs = tuple(sorted(percepts))
+            emit(Perceived(labels=labs,
+                           positions=np.array([percepts[k].position for k in labs]).reshape(-1, 3),
+                           pixels=tuple(percepts[k].pixels for k in labs)))
+        if self.memory is not None:
+            for anchor in self.memory.update(percepts):
+                if emit:
+                    emit(MemoryUpdated(entry="target", label=anchor.label,
+                                       position=anchor.position.copy(), c2w=anchor.c2w.copy(),
+                                       sightings=anchor.sightings))
+            belief = self.memory.belief()
+        else:
+            belief = {k: p.position for k, p in percepts.items()}
+        observe(self.world_model, frames, belief)
+        goal = _resolve_goal(label, percepts, self.memory)
+        if goal is None and self.memory is not None and emit:
+            emit(MemoryUpdated(entry="lookup", label=label, position=np.full(3, np.nan),
+                               c2w=np.eye(4), sightings=0, lookup_missed=True))
+        return goal
+
+    def run_step(self, step: int, label: str, memory_required: bool) -> StepResult:
+        """Run one E3 step to its end; returns its result."""
+        goal_true = _true_goal(label, self.targets.positions)
+        emit = self._emit
+        if emit:
+            emit(StepStarted(step=step, goal_label=label, memory_required=memory_required,
+                             goal_true=goal_true.copy()))
+        dist = float(np.linalg.norm(self.sim.tcp() - goal_true))
+        min_dist = dist
+        actions = 0
+        goal: Goal | None = None
+        while actions < self.config.actions_per_step:
+            goal = self._observe(label)
+            if goal is not None and self.config.stop_radius_m > 0:
+                own_tcp = self.bridge.tcp(self.sim.q)
+                if np.linalg.norm(own_tcp - goal.position) <= self.config.stop_radius_m:
+                    break
+            self.act(goal)
+            actions += 1
+            dist = float(np.linalg.norm(self.sim.tcp() - goal_true))
+            min_dist = min(min_dist, dist)
+        result = StepResult(step=step, success=dist <= self.config.threshold_m,
+                            final_distance_m=dist, min_distance_m=min_dist, actions=actions,
+                            memory_required=memory_required, goal_known=goal is not None)
+        if self.memory is not None:
+            c2w, tcp = self.bridge.c2w_tcp(self.sim.q)
+            believed = goal.position if goal is not None else np.full(3, np.nan)
+            self.memory.store_step(StepAnchor(step, label, believed, c2w, tcp))
+            if emit:
+                emit(MemoryUpdated(entry="step", label=label, position=tcp, c2w=c2w,
+                                   sightings=step))
+        if emit:
+            emit(StepEnded(step=step, success=result.success, final_distance_m=dist,
+                           min_distance_m=min_dist, actions=actions, goal_known=result.goal_known))
+        if step == OCCLUDE_AFTER_STEP:
+            self.sim.occlude(OCCLUDED)
+        self.results.append(result)
+        return result
+
+    def act(self, goal: Goal | None) -> None:
+        """Plan and execute one physical action toward ``goal``."""
+        c2w_before = self.bridge.c2w(self.sim.q)
+        decision = self.agent.decide(goal)
+        execution = self.sim.execute(decision.action)
+        self.actions_total += 1
+        if self._emit:
+            c2w, tcp = self.bridge.c2w_tcp(execution.q_measured)
+            self._emit(AnchorUpdated(action_index=self.actions_total,
+                                     q_command=execution.q_command, q_measured=execution.q_measured,
+                                     c2w_before=c2w_before, c2w_after=c2w, tcp=tcp))
+        self.agent.advance(decision, execution.q_measured)
+
+    def finish(self) -> EpisodeResult:
+        """Close the episode and return its result."""
+        if self._emit:
+            self._emit(EpisodeEnded(
+                seed=self.seed, episode=self.episode,
+                success=tuple(r.success for r in self.results),
+                final_distance_m=tuple(r.final_distance_m for r in self.results),
+                min_distance_m=tuple(r.min_distance_m for r in self.results)))
+        self.sim.close()
+        close = getattr(self.world_model, "close", None)
+        if close is not None:
+            close()
+        return EpisodeResult(self.config.variant, self.seed, self.episode, tuple(self.results),
+                             {k: [round(float(x), 6) for x in v]
+                              for k, v in self.targets.positions.items()})
+
+
+def run_episode(config: AgentConfig, seed: int, episode: int, *,
+                scene_config: SceneConfig | None = None,
+                sinks: Sequence[EventSink] = ()) -> EpisodeResult:
+    """Run one whole E3 episode of ``config.variant``; events go to ``sinks``."""
+    runner = EpisodeRunner(config, seed, episode, scene_config=scene_config, sinks=sinks)
+    for step, label, memory_required in STEPS:
+        runner.run_step(step, label, memory_required)
+    return runner.finish()
+
+

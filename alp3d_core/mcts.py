@@ -1,0 +1,331 @@
+"""3D-ALP's MCTS engine, with the paper's four structural fixes as switches (§3.4).
+
+One *simulation* walks from the root by UCB1 to a leaf, expands it if it is shallower than the
+lookahead depth D (all B candidate actions at once: FK for each child's c2w, one batched
+world-model call, the scorer), and backs the leaf's score up the path. Each simulation adds
+exactly one visit to the root.
+
+* F1, zero-action trap: the executed action is the root child of max Q, zero actions filtered.
+  Off: the most-visited child, the zero action allowed (UCB1's usual final choice).
+* F2, depth decay: after re-rooting, depths are recomputed from the new root. Off: reused nodes
+  keep the depth they were created at, so the horizon shrinks with every physical action.
+* F3, averaging penalty: Max-MCTS, a node's Q is the max value backed up through it.
+  Off: the mean.
+* F4, UCB constant: c = 0.02, sized to score gaps of 0.01-0.05. Off: UCB1's sqrt(2).
+
+The tree persists across physical actions: :meth:`MCTSPlanner.advance` re-roots at the
+executed child and keeps its subtree with every stored c2w.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from alp3d_core.bridge import KinematicBridge
+from alp3d_core.config import MCTSConfig
+from alp3d_core.events import (
+    ActionChosen,
+    Backup,
+    Emitter,
+    ImaginedFrame,
+    NodeEvaluated,
+    NodeExpanded,
+    PlanningEnded,
+    PlanningStarted,
+    RootAdvanced,
+)
+from alp3d_core.frames import Frame
+from alp3d_core.samplers import CandidateSampler
+from alp3d_core.scorers import Goal, Scorer
+from alp3d_core.tree import NO_PARENT, Tree, TreeSnapshot
+from alp3d_core.world_models.base import WorldModel, render_batch
+
+__all__ = ["Decision", "MCTSPlanner", "score_frames"]
+
+F64 = NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True)
+class Decision:
+    """The action a planning cycle chose and why."""
+
+    action: F64  # (7,) joint change to execute from the measured configuration
+    child: int  # root child it leads to, or -1 ("stay": no usable child)
+    rule: str  # "max-q", "most-visited" or "stay"
+    is_zero: bool
+
+
+def score_frames(scorer: Scorer, frames: list[Frame], goal: Goal) -> list[float]:
+    """Scores of frames, through ``score_batch`` when the scorer has one."""
+    batch = getattr(scorer, "score_batch", None)
+    if batch is not None:
+        return list(batch(frames, goal))
+    return [float(scorer.score(f, goal)) for f in frames]
+
+
+class MCTSPlanner:
+    """Persistent-tree MCTS over candidate joint actions (see the module docstring)."""
+
+    def __init__(self, config: MCTSConfig, *, bridge: KinematicBridge, sampler: CandidateSampler,
+                 world_model: WorldModel, scorer: Scorer, rng: np.random.Generator,
+                 emitter: Emitter | None = None) -> None:
+        self.config = config
+        self.bridge = bridge
+        self.sampler = sampler
+        self.world_model = world_model
+        self.scorer = scorer
+        self.rng = rng
+        self.emitter = emitter if emitter is not None and emitter.active else None
+        self.tree = Tree()
+        self.goal: Goal | None = None
+        self.cycle = 0
+        self.simulations_total = 0
+        self._c = config.exploration_c
+
+    # -- tree lifecycle -------------------------------------------------------------------
+    def reset(self, q0: F64) -> None:
+        """A fresh tree whose root is the measured configuration q0 (7,)."""
+        self.tree = Tree()
+        c2w, tcp = self.bridge.c2w_tcp(np.asarray(q0, dtype=np.float64))
+        score = self._score_poses(c2w[None], [0])[0] if self.goal is not None else 0.0
+        self.tree.add_nodes(NO_PARENT, 0, self.cycle, np.asarray(q0)[None], np.zeros((1, 7)),
+                            c2w[None], tcp[None], [score])
+        self.tree.root = 0
+        if self.emitter is not None:
+            self.emitter.emit(NodeExpanded(node=0, parent=NO_PARENT, depth=0, cycle=self.cycle,
+                                           action=np.zeros(7), q=np.array(q0, dtype=np.float64),
+                                           c2w=c2w.copy(), tcp=tcp.copy()))
+
+    def set_goal(self, goal: Goal) -> None:
+        """Plan for ``goal`` from now on. When it moved more than ``rescore_tolerance_m``, every
+        node kept in the tree is re-scored and its statistics start afresh (old Q-values
+        answered another question); the nodes and their c2w stay."""
+        old = self.goal
+        self.goal = goal
+        if old is not None and old.label == goal.label and float(
+                np.linalg.norm(old.position - goal.position)) <= self.config.rescore_tolerance_m:
+            return
+        t = self.tree
+        if not len(t):
+            return
+        nodes = t.subtree(t.root)
+        scores = self._score_poses(t.c2w[nodes], nodes)
+        for i, s in zip(nodes, scores):
+            t.score[i] = s
+            t.visits[i] = 0
+            t.value_sum[i] = 0.0
+            t.max_value[i] = -math.inf
+
+    def _score_poses(self, c2ws: F64, nodes: list[int]) -> list[float]:
+        assert self.goal is not None
+        frames = render_batch(self.world_model, np.ascontiguousarray(c2ws))
+        scores = score_frames(self.scorer, frames, self.goal)
+        if self.emitter is not None:
+            self._emit_evaluations(nodes, frames, scores)
+        return scores
+
+    def _emit_evaluations(self, nodes: list[int], frames: list[Frame],
+                          scores: list[float]) -> None:
+        assert self.emitter is not None
+        for node, frame, s in zip(nodes, frames, scores):
+            has_pixels = frame.hw is not None and self.emitter.frames_wanted
+            self.emitter.emit(NodeEvaluated(node=node, score=float(s), has_frame=has_pixels))
+            if has_pixels:
+                self.emitter.emit(ImaginedFrame(
+                    node=node,
+                    rgb=None if frame.rgb is None else frame.rgb.copy(),
+                    depth=None if frame.depth is None else frame.depth.copy(),
+                    segmentation=None if frame.segmentation is None else frame.segmentation.copy()))
+
+    def _expand(self, node: int) -> int:
+        """Create and evaluate the B children of ``node``; returns the first child's id."""
+        assert self.goal is not None
+        t = self.tree
+        q = t.q[node].copy()
+        actions = self.sampler.sample(q, self.goal.position, self.rng, self.config.branching)
+        qs = self.bridge.clip(q + actions)
+        actions = qs - q
+        n = len(qs)
+        c2ws = np.empty((n, 4, 4))
+        tcps = np.empty((n, 3))
+        for k in range(n):
+            c2ws[k], tcps[k] = self.bridge.c2w_tcp(qs[k])
+        frames = render_batch(self.world_model, c2ws)
+        scores = score_frames(self.scorer, frames, self.goal)
+        depth = t.depth[node] + 1
+        first = t.add_nodes(node, depth, self.cycle, qs, actions, c2ws, tcps, scores)
+        if self.emitter is not None:
+            for k in range(n):
+                self.emitter.emit(NodeExpanded(node=first + k, parent=node, depth=depth,
+                                               cycle=self.cycle, action=actions[k].copy(),
+                                               q=qs[k].copy(), c2w=c2ws[k].copy(),
+                                               tcp=tcps[k].copy()))
+            self._emit_evaluations(list(range(first, first + n)), frames, scores)
+        return first
+
+    # -- one simulation ---------------------------------------------------------------------
+    def simulate(self) -> None:
+        """Run one simulation: select, expand, evaluate, back up."""
+        t = self.tree
+        visits, first_child, num_children = t.visits, t.first_child, t.num_children
+        max_value, value_sum, depth = t.max_value, t.value_sum, t.depth
+        use_max = self.config.f3_max_backup
+        c = self._c
+        horizon = self.config.depth
+        node = t.root
+        path = [node]
+        while True:
+            n = num_children[node]
+            if n == 0:
+                if depth[node] < horizon:
+                    node = self._expand(node)
+                    path.append(node)
+                value = t.score[node]
+                break
+            nv = visits[node]
+            log_n = math.log(nv) if nv > 1 else 0.0
+            best, best_u = -1, -math.inf
+            fc = first_child[node]
+            for j in range(fc, fc + n):
+                vj = visits[j]
+                if vj == 0:
+                    best = j
+                    break
+                qj = max_value[j] if use_max else value_sum[j] / vj
+                u = qj + c * math.sqrt(log_n / vj)
+                if u > best_u:
+                    best_u, best = u, j
+            node = best
+            path.append(node)
+            if visits[node] == 0:
+                value = t.score[node]
+                break
+        for i in path:
+            visits[i] += 1
+            value_sum[i] += value
+            max_value[i] = max(max_value[i], value)
+        self.simulations_total += 1
+        if self.emitter is not None:
+            self.emitter.emit(Backup(
+                cycle=self.cycle, simulation=self.simulations_total, path=tuple(path),
+                value=float(value), visits=tuple(visits[i] for i in path),
+                q=tuple(t.q_value(i, max_backup=use_max) for i in path)))
+
+    # -- one planning cycle -------------------------------------------------------------------
+    def search(self) -> Decision:
+        """Run the budget from the current root and choose the action to execute."""
+        if self.goal is None:
+            raise RuntimeError("set_goal() must be called before search()")
+        t = self.tree
+        self.cycle += 1
+        nodes_before = len(t)
+        if self.emitter is not None:
+            self.emitter.emit(PlanningStarted(cycle=self.cycle, root=t.root,
+                                              goal=self.goal.position.copy(),
+                                              nodes_alive=len(t.subtree(t.root))))
+        sims = 0
+        if self.config.budget_seconds is not None:
+            deadline = time.perf_counter() + self.config.budget_seconds
+            while time.perf_counter() < deadline:
+                self.simulate()
+                sims += 1
+        else:
+            for _ in range(self.config.budget_sims):
+                self.simulate()
+            sims = self.config.budget_sims
+        decision = self._choose()
+        if self.emitter is not None:
+            alive = t.subtree(t.root)
+            root_depth = t.depth[t.root]
+            qs = [t.q_value(j, max_backup=self.config.f3_max_backup) for j in t.children(t.root)]
+            finite = [q for q in qs if not math.isnan(q)]
+            self.emitter.emit(PlanningEnded(
+                cycle=self.cycle, root=t.root, simulations=sims, nodes_total=len(alive),
+                nodes_new=len(t) - nodes_before, best_q=max(finite) if finite else float("nan"),
+                max_depth=max(t.depth[i] for i in alive) - root_depth))
+        return decision
+
+    def root_table(self) -> tuple[list[int], list[float], list[int], list[float], list[bool]]:
+        """Root children: ids, Q, visits, exploration terms, zero-action flags."""
+        t = self.tree
+        kids = list(t.children(t.root))
+        n_root = t.visits[t.root]
+        log_n = math.log(n_root) if n_root > 1 else 0.0
+        eps = self.config.zero_action_eps
+        qs = [t.q_value(j, max_backup=self.config.f3_max_backup) for j in kids]
+        visits = [t.visits[j] for j in kids]
+        explore = [self._c * math.sqrt(log_n / v) if v > 0 else math.inf for v in visits]
+        zero = [bool(np.max(np.abs(t.action[j])) <= eps) for j in kids]
+        return kids, qs, visits, explore, zero
+
+    def _choose(self) -> Decision:
+        t = self.tree
+        kids, qs, visits, explore, zero = self.root_table()
+        chosen = -1
+        if self.config.f1_max_q:
+            rule = "max-q"
+            best = None
+            for j, q, v, z in zip(kids, qs, visits, zero):
+                if z or v == 0:
+                    continue
+                key = (q, v, -j)
+                if best is None or key > best:
+                    best, chosen = key, j
+        else:
+            rule = "most-visited"
+            best_v = 0
+            for j, v in zip(kids, visits):
+                if v > best_v:
+                    best_v, chosen = v, j
+        if chosen < 0:
+            rule = "stay"
+            action = np.zeros(7)
+            is_zero = True
+        else:
+            action = t.q[chosen] - t.q[t.root]
+            is_zero = bool(np.max(np.abs(t.action[chosen])) <= self.config.zero_action_eps)
+        if self.emitter is not None:
+            self.emitter.emit(ActionChosen(
+                cycle=self.cycle, root=t.root, children=tuple(kids), q=tuple(qs),
+                visits=tuple(visits), explore=tuple(explore),
+                total=tuple(q + e for q, e in zip(qs, explore)), zero=tuple(zero),
+                chosen=chosen, action=action.copy(), rule=rule))
+        return Decision(action=action, child=chosen, rule=rule, is_zero=is_zero)
+
+    # -- after the physical action ----------------------------------------------------------
+    def advance(self, child: int, q_measured: F64) -> None:
+        """Re-root at the executed child (or keep the root for "stay") and anchor it at the
+        measured configuration: its c2w becomes FK(q_measured) (paper Eq. 1)."""
+        t = self.tree
+        old_root = t.root
+        alive_before = len(t.subtree(old_root))
+        if child >= 0:
+            if t.parent[child] != old_root:
+                raise ValueError(f"node {child} is not a child of the root {old_root}")
+            t.root = child
+        root = t.root
+        q_measured = np.asarray(q_measured, dtype=np.float64)
+        c2w, tcp = self.bridge.c2w_tcp(q_measured)
+        t.q[root] = q_measured
+        t.c2w[root] = c2w
+        t.tcp[root] = tcp
+        kept = t.subtree(root)
+        if self.config.f2_reset_depths:
+            base = t.depth[root]
+            for i in kept:
+                t.depth[i] -= base
+        if self.goal is not None:
+            t.score[root] = self._score_poses(c2w[None], [root])[0]
+        if self.emitter is not None:
+            self.emitter.emit(RootAdvanced(old_root=old_root, new_root=root, nodes_kept=len(kept),
+                                           nodes_dropped=alive_before - len(kept),
+                                           depths_reset=self.config.f2_reset_depths))
+
+    def snapshot(self) -> TreeSnapshot:
+        """A copy of the tree for drawing."""
+        return self.tree.snapshot(self.cycle, max_backup=self.config.f3_max_backup)
