@@ -89,7 +89,8 @@ class SceneConfig:
     min_visible_pixels: int = 20
     # Frame sizes (height, width): real frames for perception and display, planning frames for
     # the MuJoCo world model (small frames are far cheaper on a CPU renderer).
-    real_hw: tuple[int, int] = (240, 320)
+    real_hw: tuple[int, int] = (240, 320)  # workspace camera
+    wrist_hw: tuple[int, int] = (120, 160)  # wrist camera: targets it sees are close and large
     planning_hw: tuple[int, int] = (64, 64)
     # Which geoms the renderer draws for perception and planning frames: "collision" meshes
     # are ~5x cheaper on llvmpipe than the 136k-triangle visual meshes; "visual" looks right.
@@ -126,7 +127,7 @@ class SceneConfig:
         _finite(o, "reach_tolerance_m", self.reach_tolerance_m, low=0.0, strict_low=True)
         _positive_int(o, "max_sampling_tries", self.max_sampling_tries)
         _positive_int(o, "min_visible_pixels", self.min_visible_pixels)
-        for name in ("real_hw", "planning_hw"):
+        for name in ("real_hw", "wrist_hw", "planning_hw"):
             hw = getattr(self, name)
             if len(hw) != 2 or not all(isinstance(v, int) and 8 <= v <= 4096 for v in hw):
                 raise ConfigError(o, name, hw, "(height, width), integers in [8, 4096]")

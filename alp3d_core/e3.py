@@ -56,8 +56,10 @@ def run_episodes(configs: dict[str, AgentConfig], seeds: Sequence[int], episodes
                  progress: Progress | None = None) -> dict[str, list[EpisodeResult]]:
     """Run every (variant, seed, episode); results in that order for each variant."""
     scene_dict = config_to_dict(scene_config)
-    tasks = [(config_to_dict(cfg), scene_dict, int(s), e)
-             for cfg in configs.values() for s in seeds for e in range(episodes)]
+    # Episode-major order: the variants of one episode run back to back in one worker, which
+    # samples that episode's targets once. Results are regrouped by variant below.
+    cfg_dicts = [config_to_dict(cfg) for cfg in configs.values()]
+    tasks = [(c, scene_dict, int(s), e) for s in seeds for e in range(episodes) for c in cfg_dicts]
     out: dict[str, list[EpisodeResult]] = {v: [] for v in configs}
     raw: list[dict[str, Any]] = []
     if workers <= 1:
@@ -68,13 +70,13 @@ def run_episodes(configs: dict[str, AgentConfig], seeds: Sequence[int], episodes
     else:
         ctx = mp.get_context("spawn")  # a forked GL context is not safe to use
         with ctx.Pool(workers, initializer=_init_worker) as pool:
-            # Interleave variants so every worker sees a mix (greedy episodes are longest).
-            results = pool.imap(_episode_task, tasks, chunksize=1)
+            results = pool.imap(_episode_task, tasks, chunksize=len(cfg_dicts))
             for i, r in enumerate(results):
                 raw.append(r)
                 if progress:
                     progress(r["variant"], i + 1, len(tasks))
-    for r in raw:
+    for r in sorted(raw, key=lambda r: (list(configs).index(r["variant"]),
+                                         list(seeds).index(r["seed"]), r["episode"])):
         out[r["variant"]].append(_result_from_dict(r["variant"], r))
     return out
 

@@ -143,6 +143,19 @@ def make_agent(config: AgentConfig, *, scene: E3Scene, bridge: KinematicBridge,
     return MCTSAgent(config, **kwargs), wm
 
 
+_SIM_MODELS: dict[int, object] = {}
+
+
+def _sim_model(scene: E3Scene) -> object:
+    """One simulation model copy per scene and process, reset for each episode (copying the
+    model costs ~25 ms, a tenth of a whole episode)."""
+    m = _SIM_MODELS.get(id(scene))
+    if m is None:
+        m = scene.copy_model()
+        _SIM_MODELS[id(scene)] = m
+    return m
+
+
 def _true_goal(label: str, targets: dict[str, F64]) -> F64:
     if label == MIDPOINT:
         return (targets["A"] + targets["B"]) / 2.0
@@ -186,7 +199,7 @@ class EpisodeRunner:
         self.agent, self.world_model = make_agent(
             config, scene=self.scene, bridge=self.bridge, rng=episode_rng(seed, episode, 1),
             emitter=self.emitter)
-        self.sim = Simulator(self.scene, self.targets.positions)
+        self.sim = Simulator(self.scene, self.targets.positions, model=_sim_model(self.scene))
         self.memory = AnchorMemory() if config.uses_memory else None
         self.results: list[StepResult] = []
         self.actions_total = 0

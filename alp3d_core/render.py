@@ -79,6 +79,7 @@ class FrameRenderer:
         self._d = float(np.float32(-0.5) * d)
         self._far = float(far)
         self._seen: weakref.WeakSet[mujoco.MjModel] = weakref.WeakSet()
+        self._luts: dict[tuple[int, int, bytes, bytes], NDArray[np.int16]] = {}
 
     def render(self, model: mujoco.MjModel, data: mujoco.MjData, camera: int,
                option: mujoco.MjvOption, *, rgb: bool = False, depth: bool = False,
@@ -122,20 +123,29 @@ class FrameRenderer:
                     out_depth = np.where(metric >= self._far * 0.999, 0.0, metric).astype(
                         np.float32)
                 if ids is not None:
-                    out_seg = self._labels(scn, ids[::-1])
+                    out_seg = self._labels(model, option, scn, ids[::-1])
         return out_rgb, out_depth, out_seg
 
-    def _labels(self, scn: mujoco.MjvScene, ids: NDArray[np.uint8]) -> NDArray[np.int16]:
+    def _labels(self, model: mujoco.MjModel, option: mujoco.MjvOption, scn: mujoco.MjvScene,
+                ids: NDArray[np.uint8]) -> NDArray[np.int16]:
         segid = (ids[..., 0].astype(np.int32) | (ids[..., 1].astype(np.int32) << 8)
                  | (ids[..., 2].astype(np.int32) << 16))
         n = scn.ngeom
-        lut = np.zeros(n + 1, dtype=np.int16)  # segid 0 is the background
-        geom_type = mujoco.mjtObj.mjOBJ_GEOM
-        labels = self.scene.geom_label
-        for i in range(n):
-            g = scn.geoms[i]
-            if g.objtype == geom_type and g.segid >= 0:
-                lut[g.segid + 1] = labels[g.objid]
+        # Which geoms the scene holds, and in which order, depends only on the model's geom
+        # groups and the drawn groups: cache the segid -> label table on that.
+        key = (id(model), n, model.geom_group.tobytes(), bytes(option.geomgroup))
+        lut = self._luts.get(key)
+        if lut is None:
+            lut = np.zeros(n + 1, dtype=np.int16)  # segid 0 is the background
+            geom_type = mujoco.mjtObj.mjOBJ_GEOM
+            labels = self.scene.geom_label
+            for i in range(n):
+                g = scn.geoms[i]
+                if g.objtype == geom_type and g.segid >= 0:
+                    lut[g.segid + 1] = labels[g.objid]
+            if len(self._luts) > 64:
+                self._luts.clear()
+            self._luts[key] = lut
         return lut[np.clip(segid, 0, n)]
 
     def close(self) -> None:

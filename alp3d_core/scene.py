@@ -67,6 +67,12 @@ class E3Scene:
         """A private copy of the model (safe to edit, e.g. for occlusion)."""
         return copy.copy(self.model)
 
+    def reset_model(self, model: mujoco.MjModel) -> mujoco.MjModel:
+        """Undo the per-episode edits (target geom groups) on a copy; returns it."""
+        for gid in self.target_geom.values():
+            model.geom_group[gid] = self.model.geom_group[gid]
+        return model
+
     def new_data(self, model: mujoco.MjModel | None = None) -> mujoco.MjData:
         """MjData at the `home` keyframe, forward kinematics done."""
         m = model if model is not None else self.model

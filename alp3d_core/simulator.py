@@ -40,9 +40,11 @@ class Execution:
 class Simulator:
     """One E3 episode's physical world: robot, targets, occlusion, real cameras."""
 
-    def __init__(self, scene: E3Scene, targets: Mapping[str, F64]) -> None:
+    def __init__(self, scene: E3Scene, targets: Mapping[str, F64], *,
+                 model: mujoco.MjModel | None = None) -> None:
+        """``model``: a copy of ``scene.model`` to reuse (it is reset); a new copy otherwise."""
         self.scene = scene
-        self.model = scene.copy_model()
+        self.model = scene.reset_model(model) if model is not None else scene.copy_model()
         self.data = scene.new_data(self.model)
         self.data.ctrl[:] = scene.home_ctrl
         self.targets: dict[str, F64] = {}
@@ -119,15 +121,16 @@ class Simulator:
         depth and segmentation use the scene's ``render_geoms``.
         """
         cfg = self.scene.config
-        h, w = cfg.real_hw
-        renderer = renderer_for(self.scene, h, w)
         frames = {}
         tcp = self.tcp()
         for cam in cameras:
             if cam not in CAMERAS:
                 raise ValueError(f"unknown camera {cam!r}; expected one of {CAMERAS}")
-            cid = self.scene.wrist_cam if cam == "wrist" else self.scene.workspace_cam
-            fovy = cfg.wrist_fovy_deg if cam == "wrist" else cfg.workspace_fovy_deg
+            wrist = cam == "wrist"
+            cid = self.scene.wrist_cam if wrist else self.scene.workspace_cam
+            fovy = cfg.wrist_fovy_deg if wrist else cfg.workspace_fovy_deg
+            h, w = cfg.wrist_hw if wrist else cfg.real_hw
+            renderer = renderer_for(self.scene, h, w)
             img = None
             if rgb:
                 img, _, _ = renderer.render(

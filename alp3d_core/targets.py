@@ -57,9 +57,25 @@ def _visible_pixels(scene: E3Scene, positions: dict[str, NDArray[np.float64]]) -
     return {lab: int(np.count_nonzero(seg == SEG_LABELS[lab])) for lab in LABELS}
 
 
+_CACHE: dict[tuple[int, int, int], EpisodeTargets] = {}
+
+
 def sample_targets(scene: E3Scene, seed: int, episode: int,
                    bridge: KinematicBridge | None = None) -> EpisodeTargets:
-    """Draw the targets of episode ``episode`` under ``seed``."""
+    """Draw the targets of episode ``episode`` under ``seed`` (memoised per process: every
+    variant of a benchmark faces the same episodes)."""
+    key = (id(scene), int(seed), int(episode))
+    hit = _CACHE.get(key)
+    if hit is None:
+        hit = _sample_targets(scene, seed, episode, bridge)
+        if len(_CACHE) > 4096:
+            _CACHE.clear()
+        _CACHE[key] = hit
+    return hit
+
+
+def _sample_targets(scene: E3Scene, seed: int, episode: int,
+                    bridge: KinematicBridge | None) -> EpisodeTargets:
     cfg = scene.config
     bridge = bridge or KinematicBridge(scene)
     rng = episode_rng(seed, episode, stream=0)

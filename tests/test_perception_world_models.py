@@ -49,7 +49,7 @@ def test_mujoco_world_model_equals_real_camera(scene: E3Scene, targets: EpisodeT
                                                bridge: KinematicBridge,
                                                rng: np.random.Generator) -> None:
     sim = Simulator(scene, targets.positions)
-    wm = MuJoCoWorldModel(scene, hw=scene.config.real_hw)
+    wm = MuJoCoWorldModel(scene, hw=scene.config.wrist_hw)
     wm.set_belief(targets.positions)
     compared = 0
     for _ in range(12):
