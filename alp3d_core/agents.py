@@ -8,6 +8,7 @@ None when it has no estimate) and told the measured configuration after each act
 from __future__ import annotations
 
 import math
+from collections.abc import Generator
 from typing import Protocol
 
 import numpy as np
@@ -41,6 +42,10 @@ class Agent(Protocol):
         """Learn the measured configuration (7,) after executing ``decision``."""
         ...
 
+    def decide_iter(self, goal: Goal | None) -> Generator[int, None, Decision]:
+        """:meth:`decide`, yielding after each simulation (for a debugger's stepping)."""
+        ...
+
 
 def oracle_calls_per_action(config: AgentConfig) -> int:
     """World-model calls a fresh D, B tree makes: B + B^2 + ... + B^D (paper: 20 for D=2, B=4)."""
@@ -70,10 +75,28 @@ class _Base:
         del decision
         self.q = np.asarray(q_measured, dtype=np.float64).copy()
 
+    def decide(self, goal: Goal | None) -> Decision:
+        raise NotImplementedError
+
+    def decide_iter(self, goal: Goal | None) -> Generator[int, None, Decision]:
+        # One-shot agents have no simulations to step through.
+        return self.decide(goal)
+        yield 0  # pragma: no cover - makes this a generator
+
     def _evaluate(self, actions: F64, goal: Goal) -> tuple[F64, list[float]]:
         qs = self.bridge.clip(self.q + actions)
         c2ws = np.stack([self.bridge.c2w(q) for q in qs])
         return qs - self.q, score_frames(self.scorer, render_batch(self.world_model, c2ws), goal)
+
+    def _random_move(self, n: int) -> Decision:
+        """No goal estimate, no signal: one of n sampled candidates, uniformly at random."""
+        actions = self.sampler.sample(self.q, None, self.rng, n)
+        k = int(self.rng.integers(n))
+        qs = self.bridge.clip(self.q + actions)
+        action = qs[k] - self.q
+        self._emit_choice([math.nan] * n, k, action, "random", qs - self.q)
+        return Decision(action, -1, "random",
+                        bool(np.max(np.abs(action)) <= self.config.mcts.zero_action_eps))
 
     def _emit_choice(self, scores: list[float], chosen: int, action: F64, rule: str,
                      actions: F64) -> None:
@@ -99,13 +122,9 @@ class GreedyAgent(_Base):
     def decide(self, goal: Goal | None) -> Decision:
         self.cycle += 1
         b = self.config.mcts.branching
-        actions = self.sampler.sample(self.q, None if goal is None else goal.position, self.rng, b)
         if goal is None:
-            k = int(self.rng.integers(b))
-            qs = self.bridge.clip(self.q + actions)
-            action = qs[k] - self.q
-            self._emit_choice([math.nan] * b, k, action, "random", qs - self.q)
-            return Decision(action, k, "random", bool(np.max(np.abs(action)) == 0))
+            return self._random_move(b)
+        actions = self.sampler.sample(self.q, goal.position, self.rng, b)
         actions, scores = self._evaluate(actions, goal)
         k = int(np.argmax(scores))
         self._emit_choice(scores, k, actions[k], "greedy", actions)
@@ -128,11 +147,7 @@ class CEMAgent(_Base):
         rounds = self.config.cem_iterations
         pop = max(2, math.ceil(calls / rounds))
         if goal is None:
-            actions = self.sampler.sample(self.q, None, self.rng, pop)
-            k = int(self.rng.integers(pop))
-            action = self.bridge.clip(self.q + actions[k]) - self.q
-            self._emit_choice([math.nan] * pop, k, action, "random", actions)
-            return Decision(action, k, "random", False)
+            return self._random_move(pop)
         samples = self.sampler.sample(self.q, goal.position, self.rng, pop)
         best_a, best_s = np.zeros(7), -math.inf
         n_elite = max(1, round(self.config.cem_elite_frac * pop))
@@ -168,16 +183,20 @@ class MCTSAgent(_Base):
 
     def decide(self, goal: Goal | None) -> Decision:
         if goal is None:
-            # No estimate at all (memory never saw the target): nothing to plan for.
-            self.cycle += 1
-            b = self.config.mcts.branching
-            actions = self.sampler.sample(self.q, None, self.rng, b)
-            k = int(self.rng.integers(b))
-            action = self.bridge.clip(self.q + actions[k]) - self.q
-            self._emit_choice([math.nan] * b, k, action, "random", actions)
-            return Decision(action, -1, "random", False)
+            return self._no_goal()
         self.planner.set_goal(goal)
         return self.planner.search()
+
+    def decide_iter(self, goal: Goal | None) -> Generator[int, None, Decision]:
+        if goal is None:
+            return self._no_goal()
+        self.planner.set_goal(goal)
+        return (yield from self.planner.iter_search())
+
+    def _no_goal(self) -> Decision:
+        # No estimate at all (memory never saw the target): nothing to plan for.
+        self.cycle += 1
+        return self._random_move(self.config.mcts.branching)
 
     def advance(self, decision: Decision, q_measured: F64) -> None:
         super().advance(decision, q_measured)

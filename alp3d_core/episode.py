@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from collections.abc import Sequence
+from collections.abc import Generator, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -32,6 +32,7 @@ from alp3d_core.events import (
     StepEnded,
     StepStarted,
 )
+from alp3d_core.mcts import Decision
 from alp3d_core.memory import AnchorMemory, StepAnchor
 from alp3d_core.perception import Percept, perceive
 from alp3d_core.samplers import make_sampler
@@ -248,6 +249,18 @@ class EpisodeRunner:
 
     def run_step(self, step: int, label: str, memory_required: bool) -> StepResult:
         """Run one E3 step to its end; returns its result."""
+        gen = self.iter_step(step, label, memory_required, fine=False)
+        while True:
+            try:
+                next(gen)
+            except StopIteration as stop:
+                return stop.value  # type: ignore[no-any-return]
+
+    def iter_step(self, step: int, label: str, memory_required: bool, *,
+                  fine: bool = True) -> Generator[str, None, StepResult]:
+        """One E3 step as a generator of pause points: ``"simulation"`` (only with ``fine``),
+        ``"cycle"`` after each planning cycle and ``"action"`` after each physical action.
+        Returns the step's result."""
         goal_true = _true_goal(label, self.targets.positions)
         emit = self._emit
         if emit:
@@ -263,10 +276,24 @@ class EpisodeRunner:
                 own_tcp = self.bridge.tcp(self.sim.q)
                 if np.linalg.norm(own_tcp - goal.position) <= self.config.stop_radius_m:
                     break
-            self.act(goal)
+            c2w_before = self.bridge.c2w(self.sim.q)
+            if fine:
+                planning = self.agent.decide_iter(goal)
+                while True:
+                    try:
+                        next(planning)
+                    except StopIteration as stop:
+                        decision = stop.value
+                        break
+                    yield "simulation"
+            else:
+                decision = self.agent.decide(goal)
+            yield "cycle"
+            self._execute(decision, c2w_before)
             actions += 1
             dist = float(np.linalg.norm(self.sim.tcp() - goal_true))
             min_dist = min(min_dist, dist)
+            yield "action"
         result = StepResult(step=step, success=dist <= self.config.threshold_m,
                             final_distance_m=dist, min_distance_m=min_dist, actions=actions,
                             memory_required=memory_required, goal_known=goal is not None)
@@ -285,10 +312,15 @@ class EpisodeRunner:
         self.results.append(result)
         return result
 
-    def act(self, goal: Goal | None) -> None:
-        """Plan and execute one physical action toward ``goal``."""
-        c2w_before = self.bridge.c2w(self.sim.q)
-        decision = self.agent.decide(goal)
+    def iter_episode(self, *, fine: bool = True) -> Generator[str, None, EpisodeResult]:
+        """The whole episode as pause points (see :meth:`iter_step`), plus ``"step"`` after
+        each E3 step. Returns the episode's result."""
+        for step, label, memory_required in STEPS[len(self.results):]:
+            yield from self.iter_step(step, label, memory_required, fine=fine)
+            yield "step"
+        return self.finish()
+
+    def _execute(self, decision: Decision, c2w_before: F64) -> None:
         execution = self.sim.execute(decision.action)
         self.actions_total += 1
         if self._emit:

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Generator
 from dataclasses import dataclass
 
 import numpy as np
@@ -86,6 +87,8 @@ class MCTSPlanner:
         self.cycle = 0
         self.simulations_total = 0
         self._c = config.exploration_c
+        self._nodes_before = 0
+        self._sims_before = 0
 
     # -- tree lifecycle -------------------------------------------------------------------
     def reset(self, q0: F64) -> None:
@@ -219,25 +222,50 @@ class MCTSPlanner:
     # -- one planning cycle -------------------------------------------------------------------
     def search(self) -> Decision:
         """Run the budget from the current root and choose the action to execute."""
-        if self.goal is None:
-            raise RuntimeError("set_goal() must be called before search()")
-        t = self.tree
-        self.cycle += 1
-        nodes_before = len(t)
-        if self.emitter is not None:
-            self.emitter.emit(PlanningStarted(cycle=self.cycle, root=t.root,
-                                              goal=self.goal.position.copy(),
-                                              nodes_alive=len(t.subtree(t.root))))
-        sims = 0
+        self.begin_search()
         if self.config.budget_seconds is not None:
             deadline = time.perf_counter() + self.config.budget_seconds
             while time.perf_counter() < deadline:
                 self.simulate()
-                sims += 1
         else:
             for _ in range(self.config.budget_sims):
                 self.simulate()
-            sims = self.config.budget_sims
+        return self.finish_search()
+
+    def iter_search(self) -> Generator[int, None, Decision]:
+        """:meth:`search` one simulation at a time: yields the simulation count after each,
+        returns the decision. A debugger drives it to pause between simulations."""
+        self.begin_search()
+        done = 0
+        if self.config.budget_seconds is not None:
+            deadline = time.perf_counter() + self.config.budget_seconds
+            while time.perf_counter() < deadline:
+                self.simulate()
+                done += 1
+                yield done
+        else:
+            for _ in range(self.config.budget_sims):
+                self.simulate()
+                done += 1
+                yield done
+        return self.finish_search()
+
+    def begin_search(self) -> None:
+        """Open a planning cycle (done by :meth:`search`)."""
+        if self.goal is None:
+            raise RuntimeError("set_goal() must be called before search()")
+        t = self.tree
+        self.cycle += 1
+        self._nodes_before = len(t)
+        self._sims_before = self.simulations_total
+        if self.emitter is not None:
+            self.emitter.emit(PlanningStarted(cycle=self.cycle, root=t.root,
+                                              goal=self.goal.position.copy(),
+                                              nodes_alive=len(t.subtree(t.root))))
+
+    def finish_search(self) -> Decision:
+        """Close the planning cycle: choose the action (done by :meth:`search`)."""
+        t = self.tree
         decision = self._choose()
         if self.emitter is not None:
             alive = t.subtree(t.root)
@@ -245,10 +273,17 @@ class MCTSPlanner:
             qs = [t.q_value(j, max_backup=self.config.f3_max_backup) for j in t.children(t.root)]
             finite = [q for q in qs if not math.isnan(q)]
             self.emitter.emit(PlanningEnded(
-                cycle=self.cycle, root=t.root, simulations=sims, nodes_total=len(alive),
-                nodes_new=len(t) - nodes_before, best_q=max(finite) if finite else float("nan"),
+                cycle=self.cycle, root=t.root, simulations=self.simulations_total
+                - self._sims_before, nodes_total=len(alive),
+                nodes_new=len(t) - self._nodes_before,
+                best_q=max(finite) if finite else float("nan"),
                 max_depth=max(t.depth[i] for i in alive) - root_depth))
         return decision
+
+    def reconfigure(self, config: MCTSConfig) -> None:
+        """Use new settings from the next planning cycle on; the tree is kept."""
+        self.config = config
+        self._c = config.exploration_c
 
     def root_table(self) -> tuple[list[int], list[float], list[int], list[float], list[bool]]:
         """Root children: ids, Q, visits, exploration terms, zero-action flags."""
