@@ -154,6 +154,10 @@ class SamplerConfig:
     scales: tuple[float, ...] = (1.0, 0.5)  # fractions of the full step toward the goal
     max_step_rad: float = 0.6  # largest joint change of one action (inf-norm)
     damping: float = 0.05  # DLS damping (m); keeps steps finite near singularities
+    # With anchor memory: candidates that return to the configurations of remembered anchors
+    # (the nearest to the goal, and the mean of the two nearest). This is how the persistent
+    # anchor lets the planner "navigate back to any earlier configuration" (paper §1, §3.2).
+    anchor_candidates: bool = True
 
     def __post_init__(self) -> None:
         o = "SamplerConfig"
@@ -179,6 +183,10 @@ class MCTSConfig:
     f2_reset_depths: bool = True  # F2: recompute depths from the new root after re-rooting
     f3_max_backup: bool = True  # F3: back up the max value (Max-MCTS) instead of the mean
     f4_small_c: bool = True  # F4: use c above instead of UCB1's sqrt(2)
+    # With F1: when no moving child's Q beats the current state's score, hold still for this
+    # action and draw fresh root candidates, instead of executing the best (worse) move; F1
+    # forbids choosing the zero action, so without this the arm is forced off a reached goal.
+    hold_when_no_gain: bool = True
     zero_action_eps: float = 1e-6  # |dq| (rad, inf-norm) under which an action is "stay still"
     rescore_tolerance_m: float = 1e-3  # goal moves beyond this: kept nodes are re-scored
 

@@ -130,10 +130,13 @@ def make_scorer(name: str, world_model: WorldModel) -> Scorer:
 
 def make_agent(config: AgentConfig, *, scene: E3Scene, bridge: KinematicBridge,
                rng: np.random.Generator, emitter: Emitter | None = None,
-               world_model: WorldModel | None = None) -> tuple[Agent, WorldModel]:
-    """The agent of ``config.variant`` with its sampler, world model and scorer."""
+               world_model: WorldModel | None = None,
+               memory: AnchorMemory | None = None) -> tuple[Agent, WorldModel]:
+    """The agent of ``config.variant`` with its sampler, world model and scorer; agents with
+    memory get ``memory`` (their candidates may return to its anchors)."""
     wm = world_model or make_world_model(config.world_model, scene)
-    kwargs = dict(bridge=bridge, sampler=make_sampler(config.sampler, bridge), world_model=wm,
+    sampler = make_sampler(config.sampler, bridge, memory if config.uses_memory else None)
+    kwargs = dict(bridge=bridge, sampler=sampler, world_model=wm,
                   scorer=make_scorer(config.scorer, wm), rng=rng, emitter=emitter)
     if config.variant in ("greedy", "greedy-memory"):
         return GreedyAgent(config, **kwargs), wm  # type: ignore[arg-type]
@@ -197,11 +200,11 @@ class EpisodeRunner:
         self.targets = targets or sample_targets(self.scene, seed, episode, self.bridge)
         self.emitter = Emitter(sinks)
         self._emit = self.emitter.emit if self.emitter.active else None
+        self.memory = AnchorMemory() if config.uses_memory else None
         self.agent, self.world_model = make_agent(
             config, scene=self.scene, bridge=self.bridge, rng=episode_rng(seed, episode, 1),
-            emitter=self.emitter)
+            emitter=self.emitter, memory=self.memory)
         self.sim = Simulator(self.scene, self.targets.positions, model=_sim_model(self.scene))
-        self.memory = AnchorMemory() if config.uses_memory else None
         self.results: list[StepResult] = []
         self.actions_total = 0
         self.agent.reset(self.sim.q)
@@ -300,7 +303,7 @@ class EpisodeRunner:
         if self.memory is not None:
             c2w, tcp = self.bridge.c2w_tcp(self.sim.q)
             believed = goal.position if goal is not None else np.full(3, np.nan)
-            self.memory.store_step(StepAnchor(step, label, believed, c2w, tcp))
+            self.memory.store_step(StepAnchor(step, label, believed, c2w, tcp, self.sim.q))
             if emit:
                 emit(MemoryUpdated(entry="step", label=label, position=tcp, c2w=c2w,
                                    sightings=step))

@@ -178,7 +178,7 @@ class ActionChosen(Event):
     zero: tuple[bool, ...]  # which children are the zero action
     chosen: int  # node id, or -1 when no child could be chosen
     action: F64  # (7,)
-    rule: str  # "max-q" (F1), "most-visited" (no F1), "greedy", "random", "cem", "stay"
+    rule: str  # "max-q" (F1), "most-visited" (no F1), "hold", "greedy", "random", "cem", "stay"
 
 
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)

@@ -57,8 +57,13 @@ class Decision:
 
     action: F64  # (7,) joint change to execute from the measured configuration
     child: int  # root child it leads to, or -1 ("stay": no usable child)
-    rule: str  # "max-q", "most-visited" or "stay"
-    is_zero: bool
+    rule: str  # "max-q", "most-visited", "stay" (no child) or "hold" (no child improves)
+    is_zero: bool  # a zero action is executed (never with F1 on)
+
+    @property
+    def hold(self) -> bool:
+        """Nothing beats staying: no motion, and the root's candidates are drawn afresh."""
+        return self.rule == "hold"
 
 
 def score_frames(scorer: Scorer, frames: list[Frame], goal: Goal) -> list[float]:
@@ -89,6 +94,7 @@ class MCTSPlanner:
         self._c = config.exploration_c
         self._nodes_before = 0
         self._sims_before = 0
+        self._last_rule = ""
 
     # -- tree lifecycle -------------------------------------------------------------------
     def reset(self, q0: F64) -> None:
@@ -311,19 +317,30 @@ class MCTSPlanner:
                 key = (q, v, -j)
                 if best is None or key > best:
                     best, chosen = key, j
+            # No moving child improves on where the arm already is: hold still this action and
+            # draw fresh candidates next cycle, rather than be forced (zero action filtered)
+            # off a reached goal or into a worse state.
+            if (chosen >= 0 and self.config.hold_when_no_gain
+                    and t.q_value(chosen, max_backup=self.config.f3_max_backup)
+                    <= t.score[t.root]):
+                chosen, rule = -1, "hold"
         else:
             rule = "most-visited"
             best_v = 0
             for j, v in zip(kids, visits):
                 if v > best_v:
                     best_v, chosen = v, j
-        if chosen < 0:
+        if rule == "hold":
+            action = np.zeros(7)
+            is_zero = False
+        elif chosen < 0:
             rule = "stay"
             action = np.zeros(7)
             is_zero = True
         else:
             action = t.q[chosen] - t.q[t.root]
             is_zero = bool(np.max(np.abs(t.action[chosen])) <= self.config.zero_action_eps)
+        self._last_rule = rule
         if self.emitter is not None:
             self.emitter.emit(ActionChosen(
                 cycle=self.cycle, root=t.root, children=tuple(kids), q=tuple(qs),
@@ -344,6 +361,10 @@ class MCTSPlanner:
                 raise ValueError(f"node {child} is not a child of the root {old_root}")
             t.root = child
         root = t.root
+        if child < 0 and self._last_rule == "hold":
+            # Held: the root's candidates were all worse than staying; draw new ones.
+            t.first_child[root := t.root] = -1
+            t.num_children[root] = 0
         q_measured = np.asarray(q_measured, dtype=np.float64)
         c2w, tcp = self.bridge.c2w_tcp(q_measured)
         t.q[root] = q_measured

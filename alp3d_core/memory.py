@@ -37,6 +37,7 @@ class StepAnchor:
     goal_position: NDArray[np.float64]  # (3,) as the agent believed it
     c2w: NDArray[np.float64]  # (4, 4)
     tcp: NDArray[np.float64]  # (3,)
+    q: NDArray[np.float64]  # (7,) the measured configuration that reached this anchor
 
 
 @dataclass(slots=True)

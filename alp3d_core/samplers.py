@@ -21,8 +21,9 @@ from numpy.typing import NDArray
 
 from alp3d_core.bridge import KinematicBridge
 from alp3d_core.config import SamplerConfig
+from alp3d_core.memory import AnchorMemory
 
-__all__ = ["CandidateSampler", "DirectedSampler", "JointGaussianSampler", "make_sampler"]
+__all__ = ["AnchorReturnSampler", "CandidateSampler", "DirectedSampler", "JointGaussianSampler", "make_sampler"]
 
 F64 = NDArray[np.float64]
 
@@ -76,8 +77,45 @@ class DirectedSampler:
         return out
 
 
-def make_sampler(config: SamplerConfig, bridge: KinematicBridge) -> CandidateSampler:
-    """The sampler named by ``config.kind``."""
-    if config.kind == "joint":
-        return JointGaussianSampler(config)
-    return DirectedSampler(config, bridge)
+class AnchorReturnSampler:
+    """Wraps a sampler: with remembered anchors, adds candidates that return to them.
+
+    Of the step anchors in memory (configurations the arm really reached, each stored with
+    its TCP), the one whose TCP is nearest the goal gives the candidate ``q_anchor - q``, and
+    the mean configuration of the two nearest gives another (a chained recall, e.g. the
+    midpoint of A and B). A return is offered only when FK puts it closer to the goal than the
+    node already is, so on steps where old anchors do not help nothing changes. They come on
+    top of the base sampler's B candidates.
+    """
+
+    def __init__(self, base: CandidateSampler, memory: AnchorMemory,
+                 bridge: KinematicBridge) -> None:
+        self.base, self.memory, self.bridge = base, memory, bridge
+
+    def sample(self, q: F64, goal: F64 | None, rng: np.random.Generator, n: int) -> F64:
+        """Base candidates (n, 7), then up to two returns to remembered anchors."""
+        out = self.base.sample(q, goal, rng, n)
+        anchors = self.memory.steps
+        if goal is None or not anchors:
+            return out
+        order = sorted(anchors, key=lambda a: float(np.linalg.norm(a.tcp - goal)))
+        targets = [order[0].q]
+        if len(order) > 1:
+            targets.append((order[0].q + order[1].q) / 2.0)
+        here = float(np.linalg.norm(self.bridge.tcp(q) - goal))
+        extra = []
+        for qa in targets:
+            qa = self.bridge.clip(qa)
+            if float(np.linalg.norm(self.bridge.tcp(qa) - goal)) < here:
+                extra.append(qa - q)
+        return np.vstack([out, *extra]) if extra else out
+
+
+def make_sampler(config: SamplerConfig, bridge: KinematicBridge,
+                 memory: AnchorMemory | None = None) -> CandidateSampler:
+    """The sampler named by ``config.kind``, returning to anchors when memory is given."""
+    base: CandidateSampler = (JointGaussianSampler(config) if config.kind == "joint"
+                              else DirectedSampler(config, bridge))
+    if memory is not None and config.anchor_candidates:
+        return AnchorReturnSampler(base, memory, bridge)
+    return base
