@@ -23,7 +23,8 @@ from alp3d_core.bridge import KinematicBridge
 from alp3d_core.config import SamplerConfig
 from alp3d_core.memory import AnchorMemory
 
-__all__ = ["AnchorReturnSampler", "CandidateSampler", "DirectedSampler", "JointGaussianSampler", "make_sampler"]
+__all__ = ["AnchorReturnSampler", "CandidateSampler", "DirectedSampler", "JointGaussianSampler",
+           "make_sampler"]
 
 F64 = NDArray[np.float64]
 

@@ -416,7 +416,8 @@ class LiveApp:
                     "greedy": "best immediate score (greedy)",
                     "random": "uniformly at random: no goal estimate", "cem": "CEM best sample",
                     "stay": "no usable child: stay",
-                    "hold": "no moving child beats the current state: the step ends (F1)"}.get(choice.rule, choice.rule)
+                    "hold": "no moving child beats staying: hold, draw new candidates (F1)",
+                    }.get(choice.rule, choice.rule)
             rows = ["| child | Q | visits | explore | total | |", "|---|---|---|---|---|---|"]
             for k, node in enumerate(choice.children):
                 mark = "⭐ chosen" if node == choice.chosen else ""
