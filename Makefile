@@ -18,8 +18,7 @@ $(STAMP): pyproject.toml scripts/system-deps.sh
 setup: $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/alp3d verify
-	$(BIN)/alp3d e3 --seeds 0 --episodes 5
+	$(BIN)/alp3d live
 
 test: $(STAMP)
 	$(BIN)/ruff check alp3d_core alp3d_viz tests

@@ -207,7 +207,6 @@ class EpisodeRunner:
         self.sim = Simulator(self.scene, self.targets.positions, model=_sim_model(self.scene))
         self.results: list[StepResult] = []
         self.actions_total = 0
-        self.agent.reset(self.sim.q)
         if self._emit:
             labels = tuple(LABELS)
             self._emit(EpisodeStarted(
@@ -216,6 +215,7 @@ class EpisodeRunner:
                 config_json=json.dumps({"agent": config_to_dict(config),
                                         "scene": config_to_dict(self.scene.config)},
                                        sort_keys=True)))
+        self.agent.reset(self.sim.q)
 
     # -- one decision point --------------------------------------------------------------------
     def _observe(self, label: str) -> Goal | None:

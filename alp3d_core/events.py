@@ -41,6 +41,7 @@ __all__ = [
     "PlanningStarted",
     "RealFrame",
     "RootAdvanced",
+    "StatsReset",
     "StepEnded",
     "StepStarted",
     "event_from_dict",
@@ -166,6 +167,13 @@ class Backup(Event):
 
 
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)
+class StatsReset(Event):
+    kind: ClassVar[str] = "stats_reset"
+    root: int
+    nodes: tuple[int, ...]  # kept nodes whose visits and values start afresh (goal moved)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True, eq=False)
 class ActionChosen(Event):
     kind: ClassVar[str] = "action_chosen"
     cycle: int
@@ -189,6 +197,10 @@ class RootAdvanced(Event):
     nodes_kept: int
     nodes_dropped: int
     depths_reset: bool
+    q: F64  # (7,) the new root's configuration: the measured one
+    c2w: F64  # (4, 4) its anchor, FK(q)
+    tcp: F64  # (3,)
+    children_cleared: bool  # after a "hold", the root draws fresh candidates
 
 
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)
@@ -235,7 +247,7 @@ class MemoryUpdated(Event):
 EVENT_TYPES: dict[str, type[Event]] = {
     cls.kind: cls for cls in (
         EpisodeStarted, EpisodeEnded, StepStarted, StepEnded, PlanningStarted, PlanningEnded,
-        NodeExpanded, NodeEvaluated, ImaginedFrame, Backup, ActionChosen, RootAdvanced,
+        NodeExpanded, NodeEvaluated, ImaginedFrame, Backup, StatsReset, ActionChosen, RootAdvanced,
         AnchorUpdated, RealFrame, Perceived, MemoryUpdated)
 }
 

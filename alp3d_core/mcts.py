@@ -39,6 +39,7 @@ from alp3d_core.events import (
     PlanningEnded,
     PlanningStarted,
     RootAdvanced,
+    StatsReset,
 )
 from alp3d_core.frames import Frame
 from alp3d_core.samplers import CandidateSampler
@@ -123,6 +124,8 @@ class MCTSPlanner:
         if not len(t):
             return
         nodes = t.subtree(t.root)
+        if self.emitter is not None:
+            self.emitter.emit(StatsReset(root=t.root, nodes=tuple(nodes)))
         scores = self._score_poses(t.c2w[nodes], nodes)
         for i, s in zip(nodes, scores):
             t.score[i] = s
@@ -361,10 +364,11 @@ class MCTSPlanner:
                 raise ValueError(f"node {child} is not a child of the root {old_root}")
             t.root = child
         root = t.root
-        if child < 0 and self._last_rule == "hold":
+        cleared = child < 0 and self._last_rule == "hold"
+        if cleared:
             # Held: the root's candidates were all worse than staying; draw new ones.
-            t.first_child[root := t.root] = -1
-            t.num_children[root] = 0
+            t.first_child[t.root] = -1
+            t.num_children[t.root] = 0
         q_measured = np.asarray(q_measured, dtype=np.float64)
         c2w, tcp = self.bridge.c2w_tcp(q_measured)
         t.q[root] = q_measured
@@ -380,7 +384,9 @@ class MCTSPlanner:
         if self.emitter is not None:
             self.emitter.emit(RootAdvanced(old_root=old_root, new_root=root, nodes_kept=len(kept),
                                            nodes_dropped=alive_before - len(kept),
-                                           depths_reset=self.config.f2_reset_depths))
+                                           depths_reset=self.config.f2_reset_depths,
+                                           q=q_measured.copy(), c2w=c2w.copy(), tcp=tcp.copy(),
+                                           children_cleared=cleared))
 
     def snapshot(self) -> TreeSnapshot:
         """A copy of the tree for drawing."""

@@ -130,6 +130,19 @@ class Tree:
             self.num_children[parent] = n
         return first
 
+    def append_node(self, node: int, parent: int, depth: int, cycle: int, q: F64, action: F64,
+                    c2w: F64, tcp: F64, score: float) -> None:
+        """Add one node with a known id (rebuilding a tree from events, in id order)."""
+        if node != len(self):
+            raise ValueError(f"node {node} arrives out of order (expected {len(self)})")
+        self.add_nodes(NO_PARENT, depth, cycle, q[None], action[None], c2w[None], tcp[None],
+                       [score])
+        self.parent[node] = parent
+        if parent != NO_PARENT:
+            if self.first_child[parent] < 0:
+                self.first_child[parent] = node
+            self.num_children[parent] += 1
+
     def children(self, node: int) -> range:
         """Ids of the children of ``node``."""
         fc = self.first_child[node]

@@ -28,6 +28,9 @@ def _cmd_live(a: argparse.Namespace) -> int:
 
 def register(sub: Any) -> None:
     """Add the viz subcommands to the ``alp3d`` parser."""
+    from alp3d_viz.record.commands import register as register_recording
+
+    register_recording(sub)
     p = sub.add_parser("live", help="watch the planner in the browser (viser)")
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default: local only)")
     p.add_argument("--expose", action="store_true", help="allow a --host beyond this machine")

@@ -80,7 +80,9 @@ class LiveApp:
 
     def __init__(self, config: AgentConfig, *, host: str = "127.0.0.1", port: int = 8080,
                  seed: int = 0, episode: int = 0, results: str | None = None,
-                 speed: float = 2.0, start_playing: bool = True) -> None:
+                 speed: float = 2.0, start_playing: bool = True,
+                 session: Any = None) -> None:
+        """``session``: drive this session (e.g. a recording) instead of a live planner."""
         self.failures: list[dict[str, Any]] = []
         self.failure_configs: dict[str, AgentConfig] = {}
         if results is not None:
@@ -94,7 +96,12 @@ class LiveApp:
         self.server.initial_camera.look_at = (0.4, 0.0, 0.3)
         self.url = f"http://{host}:{self.server.get_port()}"
         self.view = ViewState(on_break=self._on_break)
-        self.session = PlannerSession(config, seed=seed, episode=episode, sinks=[self.view])
+        self.recorded = session is not None
+        if session is None:
+            session = PlannerSession(config, seed=seed, episode=episode, sinks=[self.view])
+        else:
+            session.attach(self.view, reset=self.view.reset)
+        self.session = session
         self.session.set_speed(speed)
         self.robot = LiveRobot(self.server, self.scene)
         self.ghost = GhostRobot(self.server, self.scene)
@@ -109,7 +116,8 @@ class LiveApp:
         self._draw_lock = threading.Lock()
         self._build_static()
         self._build_gui()
-        self.session.restart(seed=seed, episode=episode)
+        if not self.recorded:
+            self.session.restart(seed=seed, episode=episode)
         if start_playing:
             self.session.play()
         self._thread = threading.Thread(target=self._draw_loop, name="alp3d-draw", daemon=True)
@@ -160,6 +168,9 @@ class LiveApp:
 
             restart = gui.add_button("Restart episode")
             restart.on_click(lambda _e: self.session.restart())
+            if self.recorded:
+                back = gui.add_button_group("Back one", ["cycle", "action", "step"])
+                back.on_click(lambda e: self.session.step_back(e.target.value))
             self.frame_img = gui.add_image(np.zeros((120, 160, 3), np.uint8),
                                            label="workspace camera")
             self.wrist_img = gui.add_image(np.zeros((120, 160, 3), np.uint8),

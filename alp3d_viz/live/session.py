@@ -19,10 +19,13 @@ from alp3d_core.episode import EpisodeResult, EpisodeRunner
 from alp3d_core.events import EventSink
 from alp3d_core.tree import TreeSnapshot
 
-__all__ = ["GRANULARITIES", "PlannerSession", "SessionStatus"]
+__all__ = ["GRANULARITIES", "STOPS", "PlannerSession", "SessionStatus"]
 
-# Pause points, finest first. Stepping "one X" runs until the next pause point of kind X.
+# Pause points, finest first. Stepping "one X" runs until the next pause point in STOPS[X]:
+# the next X (a simulation step also stops at a cycle end, since greedy agents have none).
 GRANULARITIES = ("simulation", "cycle", "action", "step", "episode")
+STOPS = {"simulation": ("simulation", "cycle"), "cycle": ("cycle",), "action": ("action",),
+         "step": ("step",), "episode": ("episode",)}
 
 
 @dataclass(frozen=True, slots=True)
@@ -149,6 +152,12 @@ class PlannerSession:
             self._wake.notify_all()
         self._thread.join(timeout=5)
 
+    def attach(self, sink: EventSink, reset: Callable[[], None] | None = None) -> None:
+        """Feed events to ``sink`` from the next episode on (``reset`` is unused here)."""
+        del reset
+        with self._lock:
+            self._sinks.append(sink)
+
     # -- reading (any thread) ---------------------------------------------------------------
     @property
     def config(self) -> AgentConfig:
@@ -207,8 +216,7 @@ class PlannerSession:
                 self._sims += 1
             elif point == "cycle":
                 self._cycles += 1
-            if (point in GRANULARITIES and self._step_until is not None
-                    and GRANULARITIES.index(point) >= GRANULARITIES.index(self._step_until)):
+            if self._step_until is not None and point in STOPS[self._step_until]:
                 self._step_until = None
                 self._paused_reason = f"stepped one {point}"
             while not self._stop and not self._restart and not self._fast_forward and not (

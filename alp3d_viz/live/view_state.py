@@ -84,6 +84,15 @@ class ViewState:
         self.on_break = on_break
         self.last_break = ""
 
+    def reset(self) -> None:
+        """Forget everything (a recording is about to be replayed from its start)."""
+        with self._lock:
+            self.ep = _Episode()
+            self.frames.clear()
+            self.imagined.clear()
+            self.history.clear()
+            self.version += 1
+
     def _fire(self, name: str, detail: str) -> None:
         if self.breakpoints.get(name) and self.on_break is not None:
             self.last_break = f"breakpoint: {BREAKPOINTS[name]} ({detail})"

@@ -1,0 +1,1 @@
+"""Recordings: the rerun sink, reading .rrd files back, replay and inspect."""

@@ -1,0 +1,86 @@
+"""The live debugger in headless chromium: the page loads, buttons reach the planner, the
+inspector fills in, several tabs can watch, a busy port is refused clearly."""
+
+from __future__ import annotations
+
+import socket
+import time
+from pathlib import Path
+
+import pytest
+
+from alp3d_core import AgentConfig, Alp3dError, MCTSConfig
+from alp3d_viz.live.app import LiveApp
+from tests.browser import browser_context, free_port
+
+pytestmark = pytest.mark.browser
+ARTIFACTS = Path(__file__).resolve().parent.parent / "artifacts"
+
+
+@pytest.fixture(scope="module")
+def app() -> LiveApp:
+    a = LiveApp(AgentConfig(mcts=MCTSConfig(budget_sims=32)), port=free_port(),
+                start_playing=False)
+    yield a
+    a.close()
+
+
+def _wait(predicate, timeout: float = 30.0) -> bool:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if predicate():
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def test_step_button_advances_planner_and_draws_tree(app: LiveApp) -> None:
+    with browser_context() as ctx:
+        page = ctx.new_page()  # type: ignore[attr-defined]
+        page.goto(app.url)
+        page.get_by_text("Step one planning cycle").wait_for(timeout=60_000)
+        page.locator("canvas").first.wait_for(timeout=60_000)
+        assert _wait(lambda: len(app.server.get_clients()) >= 1)
+        before = app.session.status().cycles
+        page.get_by_text("Step one planning cycle").click()
+        assert _wait(lambda: app.session.status().cycles > before), "the click did nothing"
+        assert _wait(lambda: app.tree._snap is not None and app.tree._drawn.size > 1)
+        _, snap = app.session.snapshot()
+        assert snap is not None and snap.size > 1
+        time.sleep(1.5)  # let the browser draw the new tree before the screenshot
+        ARTIFACTS.mkdir(exist_ok=True)
+        page.screenshot(path=str(ARTIFACTS / "live.png"))
+
+        # Selecting a node (the path a click on the tree takes) fills the inspector.
+        node = int(snap.children(snap.root)[0])
+        app.select_node(node)
+        assert f"**node {node}**" in app.inspect_md.content
+        assert "visits" in app.inspect_md.content and "c2w" in app.inspect_md.content
+        page.get_by_text("Inspect", exact=True).click()
+        page.get_by_text(f"node {node}").first.wait_for(timeout=20_000)
+        page.screenshot(path=str(ARTIFACTS / "live_inspect.png"))
+
+
+def test_several_tabs_and_closing_one(app: LiveApp) -> None:
+    with browser_context() as ctx:
+        pages = [ctx.new_page() for _ in range(2)]  # type: ignore[attr-defined]
+        for p in pages:
+            p.goto(app.url)
+            p.get_by_text("Step one physical action").wait_for(timeout=60_000)
+        assert _wait(lambda: len(app.server.get_clients()) >= 2)
+        app.session.play()
+        pages[0].close()  # a tab goes away mid-planning
+        before = app.session.status().simulations
+        assert _wait(lambda: app.session.status().simulations > before + 50)
+        app.session.pause()
+        pages[1].get_by_text("Step one physical action").click()
+        assert _wait(lambda: app.session.status().last_point == "action")
+
+
+def test_busy_port_is_refused_by_name() -> None:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        port = s.getsockname()[1]
+        with pytest.raises(Alp3dError, match=f"port {port} on 127.0.0.1 is in use"):
+            LiveApp(AgentConfig(), port=port, start_playing=False)

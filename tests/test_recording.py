@@ -1,0 +1,215 @@
+"""Recordings: a fresh .rrd read back matches the events that made it; bad files are refused in
+one line; inspect shows the same tree statistics as the live run."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from alp3d_core import (
+    STEPS,
+    AgentConfig,
+    KinematicBridge,
+    MCTSConfig,
+    build_scene,
+    run_episode,
+    stream_hash,
+)
+from alp3d_core.cli import main
+from alp3d_core.episode import EpisodeRunner
+from alp3d_core.events import AnchorUpdated, NodeExpanded, PlanningEnded, StepEnded
+from alp3d_viz.record.commands import record_episodes
+from alp3d_viz.record.recorded import RecordedSession
+from alp3d_viz.record.rrd_io import RecordingError, read_events
+
+CFG = AgentConfig(mcts=MCTSConfig(budget_sims=24))
+
+
+class _Probe:
+    """Keeps the live planner's snapshot at every planning cycle (the ground truth)."""
+
+    wants_frames = False
+
+    def __init__(self) -> None:
+        self.runner: EpisodeRunner | None = None
+        self.snaps: list[object] = []
+
+    def handle(self, event: object) -> None:
+        if isinstance(event, PlanningEnded) and self.runner is not None:
+            self.snaps.append(self.runner.agent.planner.snapshot())  # type: ignore[attr-defined]
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[object], list]:
+    out = tmp_path_factory.mktemp("rec") / "episode.rrd"
+    results = record_episodes(CFG, seed=0, episodes=[1], out=out, progress=False)
+    return out, results, read_events(out)
+
+
+def _scalars(path: Path, entity: str) -> list[float]:
+    from rerun.chunk import RrdReader
+
+    vals: list[float] = []
+    for chunk in RrdReader(path).stream().filter(content=entity).to_chunks():
+        rb = chunk.to_record_batch()
+        col = [n for n in rb.schema.names if n.endswith("scalars") or "Scalars" in n]
+        for v in rb.column(col[0]).to_pylist():
+            vals.append(float(v[0]))
+    return vals
+
+
+def test_events_rebuilt_from_file_equal_the_originals(recording) -> None:
+    _, _, events = recording
+    from alp3d_core.events import ListSink
+
+    sink = ListSink()  # a fresh run of the same config and seed: the same stream
+    run_episode(CFG, 0, 1, sinks=[sink])
+    assert stream_hash(events) == stream_hash(sink.events)
+    assert sum(isinstance(e, NodeExpanded) for e in events) > 0
+
+
+def test_tree_success_and_robot_pose_in_file(recording) -> None:
+    path, results, events = recording
+    from rerun.chunk import RrdReader
+
+    n_expanded = sum(isinstance(e, NodeExpanded) for e in events)
+    labels = set()
+    for chunk in RrdReader(path).stream().filter(content="/world/tree/nodes").to_chunks():
+        rb = chunk.to_record_batch()
+        col = [n for n in rb.schema.names if "text" in n.lower() or "label" in n.lower()]
+        for row in rb.column(col[0]).to_pylist():
+            labels.update(row or [])
+    assert len(labels) == n_expanded  # every expanded node is drawn at some point
+    success = _scalars(path, "/metrics/task/step_success")
+    assert success == [1.0 if s.success else 0.0 for s in results[0].steps]
+    # The logged hand pose after each action equals FK of the executed (measured) q.
+    scene = build_scene()
+    bridge = KinematicBridge(scene)
+    poses = []
+    for chunk in RrdReader(path).stream().filter(content="/world/robot/hand").to_chunks():
+        rb = chunk.to_record_batch()
+        tcol = [n for n in rb.schema.names if n.endswith("translation")]
+        if tcol:
+            poses += [np.array(v[0]) for v in rb.column(tcol[0]).to_pylist()]
+    executed = [e.q_measured for e in events if isinstance(e, AnchorUpdated)]
+    assert len(poses) == len(executed) + 1  # plus the home pose at the start
+    T_hand = np.linalg.inv(scene.T_hand_cam)
+    for pose, q in zip(poses[1:], executed):
+        np.testing.assert_allclose(pose, (bridge.c2w(q) @ T_hand)[:3, 3], atol=1e-5)
+    assert sum(isinstance(e, StepEnded) for e in events) == 5
+
+
+def test_inspect_shows_the_live_tree_statistics(tmp_path: Path) -> None:
+    probe = _Probe()
+    import rerun as rr
+
+    from alp3d_viz.record.rerun_sink import RerunSink
+
+    out = tmp_path / "probe.rrd"
+    rec = rr.RecordingStream("alp3d", recording_id="probe")
+    rec.save(str(out))
+    sink = RerunSink(rec, frames=False, imagined_every=0)
+    runner = EpisodeRunner(CFG, 0, 2, sinks=[sink, probe])
+    probe.runner = runner
+    for step in STEPS:
+        runner.run_step(*step)
+    runner.finish()
+    sink.close()
+    session = RecordedSession(read_events(out))
+    try:
+        for live in probe.snaps:
+            session.step("cycle")
+            _, snap = session.snapshot()
+            assert snap is not None
+            assert snap.root == live.root  # type: ignore[attr-defined]
+            np.testing.assert_array_equal(snap.visits, live.visits)  # type: ignore[attr-defined]
+            np.testing.assert_allclose(np.nan_to_num(snap.q_value),
+                                       np.nan_to_num(live.q_value))  # type: ignore[attr-defined]
+        # Scrubbing backwards gives the earlier tree again.
+        session.step_back("cycle")
+        _, back = session.snapshot()
+        assert back is not None
+        np.testing.assert_array_equal(back.visits, probe.snaps[-2].visits)  # type: ignore[attr-defined]
+    finally:
+        session.close()
+
+
+@pytest.mark.parametrize("kind", ["truncated", "random"])
+@pytest.mark.parametrize("command", ["replay", "inspect"])
+def test_bad_files_give_one_line_errors(recording, tmp_path: Path, kind: str, command: str,
+                                        capsys: pytest.CaptureFixture[str]) -> None:
+    path, _, _ = recording
+    bad = tmp_path / f"{kind}.rrd"
+    data = path.read_bytes()
+    bad.write_bytes(data[: len(data) // 3] if kind == "truncated"
+                    else np.random.default_rng(0).bytes(4096))
+    rc = main([command, str(bad)])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2
+    assert len(err.splitlines()) == 1 and "Traceback" not in err
+    assert "not a readable rerun recording" in err and str(bad) in err
+
+
+def test_interrupted_recording_keeps_complete_steps(tmp_path: Path) -> None:
+    import rerun as rr
+
+    from alp3d_viz.record.rerun_sink import RerunSink
+
+    out = tmp_path / "crash.rrd"
+    rec = rr.RecordingStream("alp3d", recording_id="crash")
+    rec.save(str(out))
+    runner = EpisodeRunner(CFG, 0, 4, sinks=[RerunSink(rec, frames=False)])
+    runner.run_step(*STEPS[0])
+    runner.run_step(*STEPS[1])
+    gen = runner.iter_step(*STEPS[2])
+    next(gen)  # mid-step 3, the process "dies": no close, no footer
+    events = read_events(out)
+    assert [e.step for e in events if isinstance(e, StepEnded)] == [1, 2]
+    # rerun itself reads the footer-less file (its viewer opens such files the same way).
+    opened = subprocess.run([str(Path(sys.executable).parent / "rerun"), "rrd", "print",
+                             str(out)], capture_output=True, text=True, timeout=120,
+                            check=False)
+    assert opened.returncode == 0, opened.stderr[-500:]
+
+
+def test_missing_file_is_reported() -> None:
+    with pytest.raises(RecordingError, match="no such file"):
+        read_events("/nonexistent/x.rrd")
+
+
+SAMPLE = Path(__file__).resolve().parent.parent / "recordings" / "sample_e3.rrd"
+
+
+def test_inspect_on_the_sample_matches_a_live_run_of_it() -> None:
+    events = read_events(SAMPLE)
+    session = RecordedSession(events)
+    probe = _Probe()
+    start = events[0]
+    runner = EpisodeRunner(session.config, start.seed, start.episode, sinks=[probe])  # type: ignore[attr-defined]
+    probe.runner = runner
+    for step in STEPS:
+        runner.run_step(*step)
+    runner.finish()
+    try:
+        assert len(probe.snaps) > 5
+        for live in probe.snaps:
+            session.step("cycle")
+            _, snap = session.snapshot()
+            assert snap is not None and snap.root == live.root  # type: ignore[attr-defined]
+            np.testing.assert_array_equal(snap.visits, live.visits)  # type: ignore[attr-defined]
+            np.testing.assert_allclose(np.nan_to_num(snap.q_value),
+                                       np.nan_to_num(live.q_value))  # type: ignore[attr-defined]
+    finally:
+        session.close()
+
+
+def test_sample_recording_is_verified_by_rerun() -> None:
+    assert SAMPLE.stat().st_size <= 10 * 2**20
+    out = subprocess.run([str(Path(sys.executable).parent / "rerun"), "rrd", "verify",
+                          str(SAMPLE)], capture_output=True, text=True, timeout=120,
+                            check=False)
+    assert out.returncode == 0, out.stderr[-500:]
