@@ -12,8 +12,10 @@ comes from the (model, data) pair of each call.
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import weakref
+from collections.abc import Iterator
 
 import mujoco
 import numpy as np
@@ -58,10 +60,10 @@ class FrameRenderer:
         self.height, self.width = height, width
         self._lock = threading.Lock()
         self._gl = gl_context.GLContext(width, height)
-        self._gl.make_current()
-        self._mjr = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
-        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._mjr)
-        self._mjr.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
+        with self._current():
+            self._mjr = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
+            mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._mjr)
+            self._mjr.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
         self._scn = mujoco.MjvScene(model, maxgeom=2000)
         self._cam = mujoco.MjvCamera()
         self._cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
@@ -98,8 +100,7 @@ class FrameRenderer:
             self._seen.add(model)
             self.render(model, data, camera, option, rgb=rgb, depth=depth,
                         segmentation=segmentation)
-        with self._lock:
-            self._gl.make_current()
+        with self._lock, self._current():
             self._cam.fixedcamid = camera
             scn = self._scn
             mujoco.mjv_updateScene(model, data, option, None, self._cam,
@@ -125,6 +126,18 @@ class FrameRenderer:
                 if ids is not None:
                     out_seg = self._labels(model, option, scn, ids[::-1])
         return out_rgb, out_depth, out_seg
+
+    @contextlib.contextmanager
+    def _current(self) -> Iterator[None]:
+        # Current only while rendering: an EGL context current in one thread cannot be made
+        # current in another (EGL_BAD_ACCESS), and the debugger renders from several threads.
+        as_current = getattr(self._gl, "as_current", None)
+        if as_current is None:
+            self._gl.make_current()
+            yield
+            return
+        with as_current():
+            yield
 
     def _labels(self, model: mujoco.MjModel, option: mujoco.MjvOption, scn: mujoco.MjvScene,
                 ids: NDArray[np.uint8]) -> NDArray[np.int16]:
@@ -152,8 +165,8 @@ class FrameRenderer:
         """Release the GL context (only for renderers not shared through renderer_for)."""
         with self._lock:
             if self._gl is not None:
-                self._gl.make_current()
-                self._mjr.free()
+                with self._current():
+                    self._mjr.free()
                 self._gl.free()
                 self._gl = None  # type: ignore[assignment]
 
