@@ -5,9 +5,9 @@ are off in every frame made here. Depth and segmentation come from one render pa
 plus the depth buffer), which halves the cost of a perception frame.
 
 A GL context with the scene's meshes uploaded costs ~0.4 s to create, so one
-:class:`FrameRenderer` per (scene, size) is shared within a process (:func:`renderer_for`). It
-renders any model *copy* of that scene: the context holds only assets, the geometry to draw
-comes from the (model, data) pair of each call.
+:class:`FrameRenderer` per (scene, size, thread) is kept (:func:`renderer_for`). It renders any
+model *copy* of that scene: the context holds only assets, the geometry to draw comes from the
+(model, data) pair of each call.
 """
 
 from __future__ import annotations
@@ -59,6 +59,7 @@ class FrameRenderer:
         self.scene = scene
         self.height, self.width = height, width
         self._lock = threading.Lock()
+        self._thread = threading.get_ident()
         self._gl = gl_context.GLContext(width, height)
         with self._current():
             self._mjr = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
@@ -129,15 +130,14 @@ class FrameRenderer:
 
     @contextlib.contextmanager
     def _current(self) -> Iterator[None]:
-        # Current only while rendering: an EGL context current in one thread cannot be made
-        # current in another (EGL_BAD_ACCESS), and the debugger renders from several threads.
-        as_current = getattr(self._gl, "as_current", None)
-        if as_current is None:
-            self._gl.make_current()
-            yield
-            return
-        with as_current():
-            yield
+        # An EGL context current in one thread cannot be made current in another
+        # (EGL_BAD_ACCESS), and releasing it after every frame triples the frame's cost on
+        # Mesa; so renderers are per thread (renderer_for) and stay current.
+        if threading.get_ident() != self._thread:
+            raise Alp3dError("a FrameRenderer renders only in the thread that created it; "
+                             "use alp3d_core.render.renderer_for in each thread")
+        self._gl.make_current()
+        yield
 
     def _labels(self, model: mujoco.MjModel, option: mujoco.MjvOption, scn: mujoco.MjvScene,
                 ids: NDArray[np.uint8]) -> NDArray[np.int16]:
@@ -171,13 +171,13 @@ class FrameRenderer:
                 self._gl = None  # type: ignore[assignment]
 
 
-_SHARED: dict[tuple[int, int, int], FrameRenderer] = {}
+_SHARED: dict[tuple[int, int, int, int], FrameRenderer] = {}
 _SHARED_LOCK = threading.Lock()
 
 
 def renderer_for(scene: E3Scene, height: int, width: int) -> FrameRenderer:
-    """The process-wide renderer of this scene and size (created on first use)."""
-    key = (id(scene), height, width)
+    """This thread's renderer of this scene and size (created on first use, ~0.4 s)."""
+    key = (id(scene), height, width, threading.get_ident())
     with _SHARED_LOCK:
         r = _SHARED.get(key)
         if r is None or r.scene is not scene:

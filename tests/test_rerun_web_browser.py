@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import signal
 import subprocess
 import sys
 import time
@@ -23,7 +25,9 @@ def test_web_viewer_loads_the_sample(tmp_path: Path) -> None:
            "127.0.0.1", "--web-viewer-port", str(web), "--port", str(grpc)]
     env = {"XDG_CONFIG_HOME": str(tmp_path / "cfg"), "XDG_DATA_HOME": str(tmp_path / "data"),
            "PATH": "/usr/bin:/bin", "HOME": str(tmp_path)}
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env)
+    # Its own process group: bin/rerun is a wrapper that starts the real viewer as a child.
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
+                            start_new_session=True)
     try:
         with browser_context() as ctx:
             page = ctx.new_page()  # type: ignore[attr-defined]
@@ -47,5 +51,5 @@ def test_web_viewer_loads_the_sample(tmp_path: Path) -> None:
             assert streamed and all(200 <= s < 300 for s in streamed), streamed
             assert not errors, errors
     finally:
-        proc.terminate()
+        os.killpg(proc.pid, signal.SIGTERM)
         proc.wait(timeout=10)
