@@ -194,7 +194,7 @@ def _extensions() -> list[Callable[[Any], None]]:
     else:
         regs.append(viz_register)
     try:
-        from alp3d_core.bench import register as bench_register
+        from alp3d_viz.bench import register as bench_register
     except ImportError:
         pass
     else:

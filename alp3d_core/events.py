@@ -161,9 +161,8 @@ class Backup(Event):
     cycle: int
     simulation: int
     path: tuple[int, ...]  # root first
-    value: float
+    value: float  # the leaf value backed up along the path
     visits: tuple[int, ...]  # along the path, after the backup
-    q: tuple[float, ...]  # along the path, after the backup
 
 
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)

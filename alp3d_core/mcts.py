@@ -96,6 +96,7 @@ class MCTSPlanner:
         self._nodes_before = 0
         self._sims_before = 0
         self._last_rule = ""
+        self.search_seconds = 0.0  # time inside simulations run through iter_search
 
     # -- tree lifecycle -------------------------------------------------------------------
     def reset(self, q0: F64) -> None:
@@ -225,8 +226,7 @@ class MCTSPlanner:
         if self.emitter is not None:
             self.emitter.emit(Backup(
                 cycle=self.cycle, simulation=self.simulations_total, path=tuple(path),
-                value=float(value), visits=tuple(visits[i] for i in path),
-                q=tuple(t.q_value(i, max_backup=use_max) for i in path)))
+                value=float(value), visits=tuple(visits[i] for i in path)))
 
     # -- one planning cycle -------------------------------------------------------------------
     def search(self) -> Decision:
@@ -246,17 +246,21 @@ class MCTSPlanner:
         returns the decision. A debugger drives it to pause between simulations."""
         self.begin_search()
         done = 0
-        if self.config.budget_seconds is not None:
-            deadline = time.perf_counter() + self.config.budget_seconds
-            while time.perf_counter() < deadline:
-                self.simulate()
-                done += 1
-                yield done
-        else:
-            for _ in range(self.config.budget_sims):
-                self.simulate()
-                done += 1
-                yield done
+        clock = time.perf_counter
+        deadline = math.inf
+        while True:
+            if self.config.budget_seconds is None:
+                if done >= self.config.budget_sims:
+                    break
+            elif done and clock() >= deadline:
+                break
+            t0 = clock()
+            if done == 0 and self.config.budget_seconds is not None:
+                deadline = t0 + self.config.budget_seconds
+            self.simulate()
+            self.search_seconds += clock() - t0  # planning time alone, without pauses
+            done += 1
+            yield done
         return self.finish_search()
 
     def begin_search(self) -> None:

@@ -334,7 +334,9 @@ class LiveApp:
 
     # -- drawing --------------------------------------------------------------------------------
     def _draw_loop(self) -> None:
-        while not self._stop.wait(0.15):
+        # A few redraws a second while paused or stepping; while playing, two per second
+        # are enough to follow and leave the interpreter to the planner.
+        while not self._stop.wait(0.5 if self.session.status().playing else 0.12):
             try:
                 self.redraw()
             except Exception as exc:

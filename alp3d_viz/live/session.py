@@ -42,6 +42,7 @@ class SessionStatus:
     cycles: int
     simulations: int
     paused_reason: str
+    planning_seconds: float = 0.0  # time inside simulations, all episodes of the session
 
 
 class PlannerSession:
@@ -74,6 +75,7 @@ class PlannerSession:
         self._snapshot: TreeSnapshot | None = None
         self._snapshot_serial = 0
         self._runner: EpisodeRunner | None = None
+        self._planning_before = 0.0
         self._thread = threading.Thread(target=self._run, name="alp3d-planner", daemon=True)
         self._thread.start()
 
@@ -173,9 +175,12 @@ class PlannerSession:
     def status(self) -> SessionStatus:
         """The session's state."""
         with self._lock:
+            planner = getattr(self._runner.agent, "planner", None) if self._runner else None
             return SessionStatus(self._config.variant, self.seed, self.episode, self._step,
                                  self._playing, self._finished, self._last_point, self._cycles,
-                                 self._sims, self._paused_reason)
+                                 self._sims, self._paused_reason,
+                                 self._planning_before
+                                 + (planner.search_seconds if planner is not None else 0.0))
 
     def wait_for(self, predicate: Callable[[SessionStatus], bool], timeout: float = 30.0) -> bool:
         """Block until the status satisfies predicate (tests and scripts)."""
@@ -194,6 +199,9 @@ class PlannerSession:
     # -- worker ----------------------------------------------------------------------------------
     def _new_runner(self) -> EpisodeRunner:
         cfg = self._config
+        old = getattr(self._runner.agent, "planner", None) if self._runner else None
+        if old is not None:
+            self._planning_before += old.search_seconds
         self._pending_mcts = None
         self._finished = False
         self._cycles = self._sims = self._step = 0

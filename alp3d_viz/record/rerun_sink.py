@@ -41,9 +41,14 @@ from alp3d_core.events import (
     Event,
     ImaginedFrame,
     MemoryUpdated,
+    NodeEvaluated,
+    NodeExpanded,
     Perceived,
     PlanningEnded,
+    PlanningStarted,
     RealFrame,
+    RootAdvanced,
+    StatsReset,
     StepEnded,
     StepStarted,
     event_from_dict,
@@ -61,14 +66,21 @@ _ROBOT_BODIES = ("link0", "link1", "link2", "link3", "link4", "link5", "link6", 
 
 
 def encode_event(event: Event) -> str:
-    """An event as stored in a recording: JSON, zlib-compressed, base64 (frames shrink ~5x)."""
-    raw = json.dumps(event_to_dict(event), separators=(",", ":")).encode()
-    return base64.b64encode(zlib.compress(raw, 6)).decode()
+    """An event as stored in a recording: JSON (``j:``), or for large events (frames) JSON
+    zlib-compressed and base64-encoded (``z:``, about 5x smaller)."""
+    raw = json.dumps(event_to_dict(event), separators=(",", ":"))
+    if len(raw) < 4096:
+        return "j:" + raw
+    return "z:" + base64.b64encode(zlib.compress(raw.encode(), 6)).decode()
 
 
 def decode_event(text: str) -> Event:
     """Inverse of :func:`encode_event`."""
-    return event_from_dict(json.loads(zlib.decompress(base64.b64decode(text))))
+    if text.startswith("j:"):
+        return event_from_dict(json.loads(text[2:]))
+    if text.startswith("z:"):
+        return event_from_dict(json.loads(zlib.decompress(base64.b64decode(text[2:]))))
+    raise ValueError("unknown event encoding")
 
 
 def blueprint() -> rrb.Blueprint:
@@ -109,6 +121,10 @@ class RerunSink:
         self._imagined_every = imagined_every
         self._imagined_seen = 0
         self._index = 0
+        self._pending: list[tuple[int, Event]] = []
+        self._choice: ActionChosen | None = None
+        self._planning: list[Event] = []
+        self._simulation = 0
         self._tree = TreeRebuilder()
         self._scene: E3Scene | None = None
         self._data: mujoco.MjData | None = None
@@ -163,6 +179,11 @@ class RerunSink:
         snap = self._tree.snapshot()
         if snap is None:
             return
+        choice = self._choice
+        if choice is not None and choice.chosen >= 0 and choice.root >= 0 \
+                and choice.chosen < snap.size:
+            self.rec.log("world/tree/chosen", rr.LineStrips3D(
+                [[snap.tcp[choice.root], snap.tcp[choice.chosen]]], radii=0.003, colors=[GOLD]))
         ids = np.nonzero(snap.alive)[0]
         q = snap.q_value[ids]
         finite = q[np.isfinite(q)]
@@ -183,10 +204,24 @@ class RerunSink:
     def handle(self, event: Event) -> None:
         """Translate one event."""
         rec = self.rec
-        rec.set_time("event", sequence=self._index)
+        # Events are kept as they are and encoded when the arm moves or a step ends: nothing
+        # heavier than an append happens while the planner is searching.
+        self._pending.append((self._index, event))
         self._index += 1
         self._tree.handle(event)
-        rec.log(EVENTS_ENTITY, rr.AnyValues(json=encode_event(event)))
+        if isinstance(event, Backup):
+            self._simulation = event.simulation
+            return  # the hot path: nothing to draw per simulation
+        if isinstance(event, (NodeExpanded, NodeEvaluated, StatsReset, RootAdvanced,
+                              PlanningStarted)):
+            return  # shown through the tree, drawn after each planning cycle
+        if isinstance(event, (PlanningEnded, ActionChosen)):
+            self._planning.append(event)  # logged after the cycle, off the planner's clock
+            if isinstance(event, ActionChosen):
+                self._choice = event
+            return
+        rec.set_time("event", sequence=self._index - 1)
+        rec.set_time("simulation", sequence=self._simulation)
         if isinstance(event, EpisodeStarted):
             self._episode = event.episode
             rec.set_time("episode", sequence=event.episode)
@@ -210,21 +245,13 @@ class RerunSink:
                                               labels=[f"goal {event.goal_label}"]))
             rec.log("log", rr.TextLog(f"step {event.step}: reach {event.goal_label}"
                                       f"{' (memory)' if event.memory_required else ''}"))
-        elif isinstance(event, Backup):
-            rec.set_time("simulation", sequence=event.simulation)
-        elif isinstance(event, PlanningEnded):
-            self._log_tree()
-            if not math.isnan(event.best_q):
-                rec.log("metrics/task/best_q", rr.Scalars(event.best_q))
-            rec.log("metrics/planner/simulations_per_cycle", rr.Scalars(float(event.simulations)))
-        elif isinstance(event, ActionChosen):
-            snap = self._tree.snapshot()
-            if event.chosen >= 0 and snap is not None and event.root >= 0:
-                rec.log("world/tree/chosen", rr.LineStrips3D(
-                    [[snap.tcp[event.root], snap.tcp[event.chosen]]], radii=0.003, colors=[GOLD]))
-            rec.log("log", rr.TextLog(f"cycle {event.cycle}: {event.rule} -> node {event.chosen}",
-                                      level=rr.TextLogLevel.DEBUG))
         elif isinstance(event, AnchorUpdated):
+            self._log_planning()
+            # The tree the planner just chose from is drawn here, after the planning cycle,
+            # so that drawing it never slows the search down.
+            rec.set_time("action", sequence=event.action_index - 1)
+            self._log_tree()
+            self._flush_events()
             rec.set_time("action", sequence=event.action_index)
             self._log_body_poses(event.q_measured)
             c2w = event.c2w_after
@@ -271,13 +298,40 @@ class RerunSink:
                 level=rr.TextLogLevel.INFO if event.success else rr.TextLogLevel.WARN))
             if event.step == 3:
                 rec.log("log", rr.TextLog("A and B are occluded from now on"))
+            self._flush_events()
             rec.flush()  # a crash from here on still leaves every complete step readable
         elif isinstance(event, EpisodeEnded):
             rec.log("metrics/task/episode_success_rate", rr.Scalars(float(np.mean(event.success))))
+            self._flush_events()
             rec.flush()
+
+    def _log_planning(self) -> None:
+        for e in self._planning:
+            if isinstance(e, PlanningEnded):
+                if not math.isnan(e.best_q):
+                    self.rec.log("metrics/task/best_q", rr.Scalars(e.best_q))
+                self.rec.log("metrics/planner/simulations_per_cycle",
+                             rr.Scalars(float(e.simulations)))
+            elif isinstance(e, ActionChosen):
+                self.rec.log("log", rr.TextLog(f"cycle {e.cycle}: {e.rule} -> node {e.chosen}",
+                                               level=rr.TextLogLevel.DEBUG))
+        self._planning = []
+
+    def _flush_events(self) -> None:
+        # Raw events go out in columns, one send per planning cycle: logging them one by one
+        # would cost more than the planning that made them.
+        if not self._pending:
+            return
+        index = [i for i, _ in self._pending]
+        values = [encode_event(e) for _, e in self._pending]
+        self._pending = []
+        self.rec.send_columns(EVENTS_ENTITY, indexes=[rr.TimeColumn("event", sequence=index)],
+                              columns=rr.AnyValues.columns(json=values))
 
     def close(self) -> None:
         """Flush everything and finish the file (writes its footer)."""
+        self._log_planning()
+        self._flush_events()
         self.rec.flush()
         self.rec.disconnect()
 
