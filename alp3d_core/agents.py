@@ -175,6 +175,9 @@ class MCTSAgent(_Base):
         self.planner = MCTSPlanner(config.mcts, bridge=self.bridge, sampler=self.sampler,
                                    world_model=self.world_model, scorer=self.scorer, rng=self.rng,
                                    emitter=self.emitter)
+        # A world model that re-anchors on every real frame (the latent one) predicts anew
+        # after each action: the kept nodes' scores must be recomputed every cycle.
+        self._restless = bool(getattr(self.world_model, "wants_real_rgb", False))
 
     def reset(self, q0: F64) -> None:
         super().reset(q0)
@@ -184,13 +187,13 @@ class MCTSAgent(_Base):
     def decide(self, goal: Goal | None) -> Decision:
         if goal is None:
             return self._no_goal()
-        self.planner.set_goal(goal)
+        self.planner.set_goal(goal, force=self._restless)
         return self.planner.search()
 
     def decide_iter(self, goal: Goal | None) -> Generator[int, None, Decision]:
         if goal is None:
             return self._no_goal()
-        self.planner.set_goal(goal)
+        self.planner.set_goal(goal, force=self._restless)
         return (yield from self.planner.iter_search())
 
     def _no_goal(self) -> Decision:

@@ -160,6 +160,66 @@ def _cmd_e3(a: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_train_wm(a: argparse.Namespace) -> int:
+    import dataclasses as dc
+    import time as _time
+
+    from tqdm import tqdm
+
+    from alp3d_core.latent import CHECKPOINT, LatentConfig, train_latent
+    from alp3d_core.scene import build_scene
+
+    out = writable_path(a.out, "--out") or CHECKPOINT
+    cfg = LatentConfig()
+    overrides = {k: getattr(a, k) for k in ("steps", "scenes", "batch", "seed")
+                 if getattr(a, k) is not None}
+    cfg = dc.replace(cfg, **overrides)
+    t0 = _time.perf_counter()
+    data_bar = tqdm(total=cfg.scenes, desc="rendering frames", unit="scene", disable=a.quiet)
+    bar = tqdm(total=cfg.steps, desc="training", unit="step", disable=a.quiet)
+
+    def on_data(done: int, total: int) -> None:
+        data_bar.update(done - data_bar.n)
+
+    def on_step(done: int, total: int, loss: float, val: float) -> None:
+        bar.update(done - bar.n)
+        bar.set_postfix(loss=f"{loss:.4f}", val_rel_error=f"{val:.3f}")
+
+    try:
+        result = train_latent(build_scene(), cfg, out=out, progress=on_step,
+                              data_progress=on_data)
+    finally:
+        data_bar.close()
+        bar.close()
+    h = result["history"]
+    print(f"trained {cfg.steps} steps in {_time.perf_counter() - t0:.0f} s: loss "
+          f"{h[0]['loss']:.4f} -> {h[-1]['loss']:.4f}; held-out prediction error relative to "
+          f"the latent variance {h[0]['val_rel_error']:.3f} -> {h[-1]['val_rel_error']:.3f}; "
+          f"latent std {h[-1]['latent_std']:.2f} (a collapsed encoder would give 0)")
+    print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB)")
+    return 0
+
+
+def _cmd_calibrate_alpha(a: argparse.Namespace) -> int:
+    from alp3d_core.latent import calibration_traces, drift_at_step5, load_latent_world_model
+    from alp3d_core.scene import build_scene
+
+    scene = build_scene()
+    wm = load_latent_world_model(scene, Path(a.checkpoint) if a.checkpoint else None)
+    traces = calibration_traces(a.episodes, a.seed)
+    rows = [(str(alpha), drift_at_step5(wm, traces, alpha))
+            for alpha in (0.5, 0.6, 0.7, 0.8, 0.9)]
+    rows.append(("no blending", drift_at_step5(wm, traces, None)))
+    print(f"anchor drift at the end of step 5 ({a.episodes} held-out episodes, relative L2 of "
+          "the predicted vs encoded latent)")
+    print("| alpha | drift |\n|---|---|")
+    for alpha, d in rows:
+        print(f"| {alpha} | {d:.4f} |")
+    best = min(rows[:-1], key=lambda r: r[1])
+    print(f"best alpha: {best[0]} (paper: 0.7, similar in [0.6, 0.8])")
+    return 0
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="alp3d", description="3D-Anchored Lookahead Planning "
                                 "for a MuJoCo Franka Panda, and its visual debugger.")
@@ -179,6 +239,19 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument("--quiet", action="store_true", help="no progress bar")
     add_agent_arguments(e)
     e.set_defaults(func=_cmd_e3)
+    t = sub.add_parser("train-wm", help="train the latent world model")
+    t.add_argument("--out", help="checkpoint path (default: the one shipped in the package)")
+    t.add_argument("--steps", type=int)
+    t.add_argument("--scenes", type=int, help="E3 scenes to render training frames in")
+    t.add_argument("--batch", type=int)
+    t.add_argument("--seed", type=int)
+    t.add_argument("--quiet", action="store_true")
+    t.set_defaults(func=_cmd_train_wm)
+    c = sub.add_parser("calibrate-alpha", help="line search of the anchor blend (paper Eq. 2)")
+    c.add_argument("--checkpoint", help="a latent checkpoint (default: the shipped one)")
+    c.add_argument("--episodes", type=int, default=5, help="held-out calibration episodes")
+    c.add_argument("--seed", type=int, default=0)
+    c.set_defaults(func=_cmd_calibrate_alpha)
     for register in _extensions():
         register(sub)
     return p

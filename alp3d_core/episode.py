@@ -219,7 +219,9 @@ class EpisodeRunner:
 
     # -- one decision point --------------------------------------------------------------------
     def _observe(self, label: str) -> Goal | None:
-        frames = self.sim.observe(CAMERAS, rgb=self.emitter.frames_wanted)
+        wants_rgb = self.emitter.frames_wanted or getattr(self.world_model, "wants_real_rgb",
+                                                          False)
+        frames = self.sim.observe(CAMERAS, rgb=wants_rgb)
         cfg = self.scene.config
         percepts = perceive(frames.values(), min_pixels=cfg.min_visible_pixels,
                             radius=cfg.target_radius_m)

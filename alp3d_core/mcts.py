@@ -112,13 +112,13 @@ class MCTSPlanner:
                                            action=np.zeros(7), q=np.array(q0, dtype=np.float64),
                                            c2w=c2w.copy(), tcp=tcp.copy()))
 
-    def set_goal(self, goal: Goal) -> None:
+    def set_goal(self, goal: Goal, *, force: bool = False) -> None:
         """Plan for ``goal`` from now on. When it moved more than ``rescore_tolerance_m``, every
         node kept in the tree is re-scored and its statistics start afresh (old Q-values
         answered another question); the nodes and their c2w stay."""
         old = self.goal
         self.goal = goal
-        if old is not None and old.label == goal.label and float(
+        if not force and old is not None and old.label == goal.label and float(
                 np.linalg.norm(old.position - goal.position)) <= self.config.rescore_tolerance_m:
             return
         t = self.tree

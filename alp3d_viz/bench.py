@@ -243,7 +243,16 @@ def run_bench(*, quick: bool = False, progress: Callable[[str], None] = print) -
     big.set_belief(wm.belief)
     r["frame_ms_mujoco_240x320"], r["frame_ms_mujoco_240x320_iqr"] = _repeat(
         lambda: _per_call_us(lambda: big.render(c2ws[0]), 10) / 1e3, reps)
-    r["node_ms_latent"] = None  # the learned latent world model is not built yet
+    try:
+        from alp3d_core.latent import load_latent_world_model
+
+        lat = load_latent_world_model(scene)
+        r["node_ms_latent"], r["node_ms_latent_iqr"] = _repeat(
+            lambda: _per_call_us(lambda: lat.render_batch(c2ws), 200) / 4 / 1e3, reps)
+        r["train_wm_s"] = None  # measured by `alp3d train-wm` itself (it prints its time)
+    except Exception as exc:  # torch missing or no checkpoint: report, do not fail
+        r["node_ms_latent"] = None
+        r["latent_error"] = str(exc)
 
     progress("planner")
     sims = 20_000 if quick else 100_000
@@ -370,7 +379,9 @@ def table(r: dict[str, Any]) -> str:
          ""),
         ("MuJoCo world model, 240x320 frame", f(r["frame_ms_mujoco_240x320"]) + " ms",
          "~2400 ms", "", ""),
-        ("latent world model, per node", f(r["node_ms_latent"]), "—", "", "not built yet"),
+        ("latent world model, per node (batch of 4)", f(r["node_ms_latent"], "{:.3f}") + " ms",
+         "~2400 ms per frame", "" if r["node_ms_latent"] is None else
+         f"{PAPER['planning_frame_ms'] / r['node_ms_latent']:,.0f}x faster", ""),
         ("simulations / s, geometric, no sink", f(r["sims_per_s_geometric"], "{:,.0f}"), "—",
          "", f"{1e6 / r['sims_per_s_geometric'] / r['fk_us']:.1f} FK calls per simulation"),
         ("one D=2, B=4 cycle (64 sims), geometric", f(r["cycle_ms_d2b4_geometric"], "{:.3f}")

@@ -25,10 +25,10 @@ def test_quick_bench_writes_json(tmp_path: Path) -> None:
     for key in KEYS:
         assert key in r, key
     for key in KEYS:
-        if key in ("node_ms_latent", "e3_full_s_workers2", "machine"):
+        if key in ("e3_full_s_workers2", "machine"):
             continue
         assert isinstance(r[key], (int, float)) and r[key] > 0, (key, r[key])
-    assert r["node_ms_latent"] is None and r["e3_full_s_workers2"] is None  # quick: no full run
+    assert r["e3_full_s_workers2"] is None  # quick: no full E3 run
     assert {"cpu", "cores", "date"} <= set(r["machine"])
     text = readme.read_text()
     assert "old" not in text and "| FK q -> c2w (bridge) |" in text
