@@ -219,15 +219,15 @@ class EpisodeRunner:
 
     # -- one decision point --------------------------------------------------------------------
     def _observe(self, label: str) -> Goal | None:
-        wants_rgb = self.emitter.frames_wanted or getattr(self.world_model, "wants_real_rgb",
-                                                          False)
+        frames_wanted = self._emit is not None and self.emitter.frames_wanted
+        wants_rgb = frames_wanted or getattr(self.world_model, "wants_real_rgb", False)
         frames = self.sim.observe(CAMERAS, rgb=wants_rgb)
         cfg = self.scene.config
         percepts = perceive(frames.values(), min_pixels=cfg.min_visible_pixels,
                             radius=cfg.target_radius_m)
         emit = self._emit
         if emit:
-            if self.emitter.frames_wanted:
+            if frames_wanted:
                 for cam, f in frames.items():
                     assert f.intrinsics is not None
                     emit(RealFrame(camera=cam, c2w=f.c2w, intrinsics=f.intrinsics, rgb=f.rgb,

@@ -340,12 +340,17 @@ class Emitter:
     """Fans events out to sinks. ``active`` is False when nobody listens: callers then skip
     building the event altogether, so planning without sinks costs nothing extra."""
 
-    __slots__ = ("active", "frames_wanted", "sinks")
+    __slots__ = ("active", "sinks")
 
     def __init__(self, sinks: Sequence[EventSink] = ()) -> None:
         self.sinks = list(sinks)
         self.active = bool(self.sinks)
-        self.frames_wanted = any(getattr(s, "wants_frames", False) for s in self.sinks)
+
+    @property
+    def frames_wanted(self) -> bool:
+        """Whether any sink wants camera pixels now (asked at every observation: a live view
+        may want them only a few times a second)."""
+        return any(getattr(s, "wants_frames", False) for s in self.sinks)
 
     def emit(self, event: Event) -> None:
         """Send one event to every sink."""

@@ -120,13 +120,13 @@ def _viser_ratio(quick: bool) -> tuple[float | None, dict[str, Any]]:
         session.set_speed(0.0)
         session.wait_for(lambda s: s.last_point != "none", 30)
         st = session.status()
-        s0, p0, t0 = st.simulations, st.planning_seconds, time.perf_counter()
+        s0, p0, t0 = st.total_simulations, st.planning_seconds, time.perf_counter()
         session.play()
         time.sleep(seconds)
         session.pause()
         session.wait_for(lambda s: not s.playing, 10)
         st = session.status()
-        sims = st.simulations - s0
+        sims = st.total_simulations - s0
         planning = st.planning_seconds - p0
         return sims / planning if planning > 0 else 0.0, sims / (time.perf_counter() - t0)
 

@@ -70,8 +70,8 @@ def test_several_tabs_and_closing_one(app: LiveApp) -> None:
         assert _wait(lambda: len(app.server.get_clients()) >= 2)
         app.session.play()
         pages[0].close()  # a tab goes away mid-planning
-        before = app.session.status().simulations
-        assert _wait(lambda: app.session.status().simulations > before + 50)
+        before = app.session.status().total_simulations
+        assert _wait(lambda: app.session.status().total_simulations > before + 50)
         app.session.pause()
         pages[1].get_by_text("Step one physical action").click()
         assert _wait(lambda: app.session.status().last_point == "action")

@@ -43,6 +43,7 @@ class SessionStatus:
     simulations: int
     paused_reason: str
     planning_seconds: float = 0.0  # time inside simulations, all episodes of the session
+    total_simulations: int = 0  # all episodes of the session
 
 
 class PlannerSession:
@@ -76,6 +77,7 @@ class PlannerSession:
         self._snapshot_serial = 0
         self._runner: EpisodeRunner | None = None
         self._planning_before = 0.0
+        self._total_sims = 0
         self._thread = threading.Thread(target=self._run, name="alp3d-planner", daemon=True)
         self._thread.start()
 
@@ -180,7 +182,8 @@ class PlannerSession:
                                  self._playing, self._finished, self._last_point, self._cycles,
                                  self._sims, self._paused_reason,
                                  self._planning_before
-                                 + (planner.search_seconds if planner is not None else 0.0))
+                                 + (planner.search_seconds if planner is not None else 0.0),
+                                 self._total_sims)
 
     def wait_for(self, predicate: Callable[[SessionStatus], bool], timeout: float = 30.0) -> bool:
         """Block until the status satisfies predicate (tests and scripts)."""
@@ -222,6 +225,7 @@ class PlannerSession:
             self._last_point = point
             if point == "simulation":
                 self._sims += 1
+                self._total_sims += 1
             elif point == "cycle":
                 self._cycles += 1
             if self._step_until is not None and point in STOPS[self._step_until]:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import threading
+import time
 from collections import OrderedDict, defaultdict
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -68,10 +69,8 @@ class _Episode:
 class ViewState:
     """Event sink for the live UI. ``version`` grows whenever something drawable changed."""
 
-    wants_frames = True
-
     def __init__(self, on_break: Callable[[str], None] | None = None,
-                 max_imagined: int = 4000) -> None:
+                 max_imagined: int = 4000, frame_interval_s: float = 0.3) -> None:
         self._lock = threading.Lock()
         self.version = 0
         self.ep = _Episode()
@@ -83,6 +82,15 @@ class ViewState:
         self.breakpoints = dict.fromkeys(BREAKPOINTS, False)
         self.on_break = on_break
         self.last_break = ""
+        self.frame_interval_s = frame_interval_s
+        self._last_frame_t = -math.inf
+
+    @property
+    def wants_frames(self) -> bool:
+        """Camera pixels a few times a second: a person cannot follow more, and rendering them
+        costs more than planning. (So with this sink attached, which observations carry
+        RealFrame events depends on timing; nothing else in the stream does.)"""
+        return time.monotonic() - self._last_frame_t >= self.frame_interval_s
 
     def reset(self) -> None:
         """Forget everything (a recording is about to be replayed from its start)."""
@@ -117,6 +125,7 @@ class ViewState:
                 ep.actions = event.action_index
             elif isinstance(event, RealFrame):
                 self.frames[event.camera] = event
+                self._last_frame_t = time.monotonic()
             elif isinstance(event, Perceived):
                 ep.perceived = {k: event.positions[i] for i, k in enumerate(event.labels)}
             elif isinstance(event, MemoryUpdated):
