@@ -53,13 +53,13 @@ def recording(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[obje
 def _scalars(path: Path, entity: str) -> list[float]:
     from rerun.chunk import RrdReader
 
-    vals: list[float] = []
+    rows: list[tuple[int, float]] = []  # chunks need not come in time order
     for chunk in RrdReader(path).stream().filter(content=entity).to_chunks():
         rb = chunk.to_record_batch()
         col = [n for n in rb.schema.names if n.endswith("scalars") or "Scalars" in n]
-        for v in rb.column(col[0]).to_pylist():
-            vals.append(float(v[0]))
-    return vals
+        for i, v in zip(rb.column("event").to_pylist(), rb.column(col[0]).to_pylist()):
+            rows.append((i, float(v[0])))
+    return [v for _, v in sorted(rows)]
 
 
 def test_events_rebuilt_from_file_equal_the_originals(recording) -> None:
@@ -89,12 +89,14 @@ def test_tree_success_and_robot_pose_in_file(recording) -> None:
     # The logged hand pose after each action equals FK of the executed (measured) q.
     scene = build_scene()
     bridge = KinematicBridge(scene)
-    poses = []
+    rows = []  # (event index, translation): chunks need not come in time order
     for chunk in RrdReader(path).stream().filter(content="/world/robot/hand").to_chunks():
         rb = chunk.to_record_batch()
         tcol = [n for n in rb.schema.names if n.endswith("translation")]
         if tcol:
-            poses += [np.array(v[0]) for v in rb.column(tcol[0]).to_pylist()]
+            index = rb.column("event").to_pylist()
+            rows += [(i, np.array(v[0])) for i, v in zip(index, rb.column(tcol[0]).to_pylist())]
+    poses = [p for _, p in sorted(rows, key=lambda r: r[0])]
     executed = [e.q_measured for e in events if isinstance(e, AnchorUpdated)]
     assert len(poses) == len(executed) + 1  # plus the home pose at the start
     T_hand = np.linalg.inv(scene.T_hand_cam)
