@@ -171,13 +171,6 @@ class LatentWorldModel:
 
     wants_real_rgb = True
 
-    def goal_latent(self, goal_position: F64) -> NDArray[np.float32]:
-        """The latent predicted at the wrist pose whose TCP is at the goal (reference
-        orientation kept)."""
-        c2w = self.c2w_ref.copy()
-        c2w[:3, 3] += goal_position - (c2w[:3, :3] @ self._p_ct + c2w[:3, 3])
-        return self.predict(c2w[None])[0]
-
 
 class LatentScorer:
     """``(1 + cos(z_node, z_goal)) / 2``: latent similarity to the goal, in [0, 1].

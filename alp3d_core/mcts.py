@@ -59,12 +59,7 @@ class Decision:
     action: F64  # (7,) joint change to execute from the measured configuration
     child: int  # root child it leads to, or -1 ("stay": no usable child)
     rule: str  # "max-q", "most-visited", "stay" (no child) or "hold" (no child improves)
-    is_zero: bool  # a zero action is executed (never with F1 on)
-
-    @property
-    def hold(self) -> bool:
-        """Nothing beats staying: no motion, and the root's candidates are drawn afresh."""
-        return self.rule == "hold"
+    is_zero: bool  # a zero action is chosen (never with F1 on; "hold" executes no motion)
 
 
 def score_frames(scorer: Scorer, frames: list[Frame], goal: Goal) -> list[float]:

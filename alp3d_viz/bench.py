@@ -249,7 +249,6 @@ def run_bench(*, quick: bool = False, progress: Callable[[str], None] = print) -
         lat = load_latent_world_model(scene)
         r["node_ms_latent"], r["node_ms_latent_iqr"] = _repeat(
             lambda: _per_call_us(lambda: lat.render_batch(c2ws), 200) / 4 / 1e3, reps)
-        r["train_wm_s"] = None  # measured by `alp3d train-wm` itself (it prints its time)
     except Exception as exc:  # torch missing or no checkpoint: report, do not fail
         r["node_ms_latent"] = None
         r["latent_error"] = str(exc)
