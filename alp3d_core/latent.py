@@ -15,8 +15,8 @@
 * **Anchor blend** (Eq. 2): after each physical action ``z_ref <- a * Enc(I_real) +
   (1 - a) * z_ref`` with a = 0.7, and the reference pose becomes the real wrist pose.
 * **Latent scorer**: cosine similarity of a node's latent and the goal's latent, mapped to
-  [0, 1]. The goal latent is predicted at the wrist pose whose TCP sits at the goal (current
-  orientation), so for memory steps it comes from the anchor memory's position alone.
+  [0, 1]. The goal latent is predicted at the node's camera orientation moved so that its TCP
+  sits at the goal, so for memory steps it comes from the anchor memory's position alone.
 
 The world model sees only real wrist frames through ``observe``; it never reads the
 simulator's state. Torch is an optional dependency (the ``latent`` extra).
