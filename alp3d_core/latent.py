@@ -244,8 +244,8 @@ def render_dataset(scene: E3Scene, cfg: LatentConfig, *, scenes: int, seed: int,
     return np.stack(imgs), np.stack(poses), np.array(ids)
 
 
-def _loss(encoder: Any, predictor: Any, imgs: Any, poses: Any, ids: NDArray[np.int64],
-          idx_ref: NDArray[np.int64], idx_q: NDArray[np.int64], cfg: LatentConfig) -> Any:
+def _loss(encoder: Any, predictor: Any, imgs: Any, poses: Any, idx_ref: NDArray[np.int64],
+          idx_q: NDArray[np.int64], cfg: LatentConfig) -> Any:
     torch = _torch()
     z_ref = encoder(imgs[idx_ref])
     z_q = encoder(imgs[idx_q])
@@ -285,24 +285,23 @@ def train_latent(scene: E3Scene, cfg: LatentConfig, *, out: Path | None = None,
     encoder, predictor = _build(cfg)
     opt = torch.optim.AdamW(list(encoder.parameters()) + list(predictor.parameters()), lr=cfg.lr)
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, cfg.steps)
-    train_ids = np.where(val, -1, ids)
-    val_ids = np.where(val, ids, -1)
-    tr_a, _ = np.nonzero(~val)[0], None
-    history = []
-    va_a, va_b = _pairs(val_ids[val] if val.any() else ids, 256, np.random.default_rng(1))
+    # Held-out scenes for validation; pairs are drawn within one scene.
+    train_index = np.nonzero(~val)[0]
     val_index = np.nonzero(val)[0] if val.any() else np.arange(len(ids))
+    va_a, va_b = _pairs(ids[val_index], 256, np.random.default_rng(1))
     va_a, va_b = val_index[va_a], val_index[va_b]
+    history = []
     for step in range(cfg.steps):
-        a, b = _pairs(train_ids[tr_a], cfg.batch, rng)
-        a, b = tr_a[a], tr_a[b]
-        loss, mse = _loss(encoder, predictor, t_imgs, t_poses, ids, a, b, cfg)
+        a, b = _pairs(ids[train_index], cfg.batch, rng)
+        a, b = train_index[a], train_index[b]
+        loss, mse = _loss(encoder, predictor, t_imgs, t_poses, a, b, cfg)
         opt.zero_grad()
         loss.backward()
         opt.step()
         sched.step()
         if step % 50 == 0 or step == cfg.steps - 1:
             with torch.no_grad():
-                _, vmse = _loss(encoder, predictor, t_imgs, t_poses, ids, va_a, va_b, cfg)
+                _, vmse = _loss(encoder, predictor, t_imgs, t_poses, va_a, va_b, cfg)
                 z = encoder(t_imgs[val_index])
                 spread = float(z.std(dim=0).mean())
                 # Prediction error relative to the latents' own variance: 1 means no better

@@ -83,9 +83,8 @@ def _planner(scene: Any, bridge: KinematicBridge, wm: Any, sims: int,
     return p
 
 
-def _sims_per_s(scene: Any, bridge: KinematicBridge, wm: Any, sims: int,
-                sinks_factory: Callable[[], list[EventSink]] | None = None) -> float:
-    p = _planner(scene, bridge, wm, sims, sinks_factory() if sinks_factory else None)
+def _sims_per_s(scene: Any, bridge: KinematicBridge, wm: Any, sims: int) -> float:
+    p = _planner(scene, bridge, wm, sims)
     t = time.perf_counter()
     p.search()
     return sims / (time.perf_counter() - t)
@@ -93,15 +92,14 @@ def _sims_per_s(scene: Any, bridge: KinematicBridge, wm: Any, sims: int,
 
 def _episode_sims_per_s(sinks: list[EventSink], seed: int = 0, episode: int = 0) -> float:
     """Simulations per second of wall time over a whole episode (all work included)."""
-    counter = {"sims": 0}
     runner = EpisodeRunner(AgentConfig(mcts=MCTSConfig(budget_sims=64)), seed, episode,
                            sinks=sinks)
     t = time.perf_counter()
     for step in STEPS:
         runner.run_step(*step)
-    counter["sims"] = runner.agent.planner.simulations_total  # type: ignore[attr-defined]
+    sims = runner.agent.planner.simulations_total  # type: ignore[attr-defined]
     runner.finish()
-    return counter["sims"] / (time.perf_counter() - t)
+    return sims / (time.perf_counter() - t)
 
 
 def _viser_ratio(quick: bool) -> tuple[float | None, dict[str, Any]]:

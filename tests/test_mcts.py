@@ -3,7 +3,6 @@ and a golden seeded search."""
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -238,4 +237,3 @@ def test_same_seed_same_tree(scene: E3Scene, bridge: KinematicBridge) -> None:
         trees.append(p.snapshot())
     np.testing.assert_array_equal(trees[0].c2w, trees[1].c2w)
     np.testing.assert_array_equal(trees[0].visits, trees[1].visits)
-    assert dataclasses.fields(trees[0])

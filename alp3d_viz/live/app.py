@@ -360,7 +360,7 @@ class LiveApp:
                         else None
                     self.tree.draw(snap, self.options, chosen)
                     self.legend.content = legend_html(*self.tree.q_range, title="Q (viridis)")
-                self._draw_tables(ep, snap)
+                self._draw_tables(ep)
             self._status(snap)
 
     def _status(self, snap: TreeSnapshot | None) -> None:
@@ -421,7 +421,7 @@ class LiveApp:
         if ws is not None and ws.rgb is not None:
             self.frame_img.image = ws.rgb
 
-    def _draw_tables(self, ep: Any, snap: TreeSnapshot | None) -> None:
+    def _draw_tables(self, ep: Any) -> None:
         choice = ep.last_choice
         if choice is not None:
             rule = {"max-q": "max-Q over moving children (F1)",
@@ -451,7 +451,6 @@ class LiveApp:
         if table and table != self._chart_rows:
             self._chart_rows = table
             self.chart_img.image = _success_chart(table)
-        del snap
 
     def close(self) -> None:
         """Stop drawing, planning and serving."""
