@@ -15,9 +15,9 @@ import base64
 import dataclasses
 import hashlib
 import json
-from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
-from typing import Any, ClassVar, Protocol, runtime_checkable
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import MISSING, dataclass
+from typing import Any, ClassVar, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -26,7 +26,7 @@ __all__ = [
     "EVENT_TYPES",
     "ActionChosen",
     "AnchorUpdated",
-    "Backup",
+    "Backups",
     "EpisodeEnded",
     "EpisodeStarted",
     "Event",
@@ -46,6 +46,7 @@ __all__ = [
     "StepStarted",
     "event_from_dict",
     "event_to_dict",
+    "positional_constructor",
     "stream_hash",
 ]
 
@@ -156,13 +157,24 @@ class ImaginedFrame(Event):
 
 
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)
-class Backup(Event):
-    kind: ClassVar[str] = "backup"
+class Backups(Event):
+    """Every backup of one planning cycle, in simulation order, sent as the cycle ends.
+
+    One event per simulation would cost about as much as the simulation itself, so the
+    planner collects them. Each backup adds one visit to every node on its path, so visit
+    counts along a path follow from the stream (:class:`~alp3d_core.replay.TreeRebuilder`
+    keeps them); :func:`~alp3d_core.replay.split_backups` gives one event per simulation."""
+
+    kind: ClassVar[str] = "backups"
     cycle: int
-    simulation: int
-    path: tuple[int, ...]  # root first
-    value: float  # the leaf value backed up along the path
-    visits: tuple[int, ...]  # along the path, after the backup
+    first_simulation: int  # the planner's running simulation count at the first backup here
+    paths: tuple[tuple[int, ...], ...]  # one per simulation, each root first
+    values: tuple[float, ...]  # the leaf value backed up along each path
+
+    @property
+    def last_simulation(self) -> int:
+        """The running simulation count after the last backup here."""
+        return self.first_simulation + len(self.paths) - 1
 
 
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)
@@ -246,7 +258,7 @@ class MemoryUpdated(Event):
 EVENT_TYPES: dict[str, type[Event]] = {
     cls.kind: cls for cls in (
         EpisodeStarted, EpisodeEnded, StepStarted, StepEnded, PlanningStarted, PlanningEnded,
-        NodeExpanded, NodeEvaluated, ImaginedFrame, Backup, StatsReset, ActionChosen, RootAdvanced,
+        NodeExpanded, NodeEvaluated, ImaginedFrame, Backups, StatsReset, ActionChosen, RootAdvanced,
         AnchorUpdated, RealFrame, Perceived, MemoryUpdated)
 }
 
@@ -301,6 +313,40 @@ def event_from_dict(data: dict[str, Any]) -> Event:
         raise ValueError(f"bad fields for event {kind!r}: {exc}") from exc
 
 
+E = TypeVar("E", bound=Event)
+
+
+def positional_constructor(cls: type[E]) -> Callable[..., E]:
+    """A constructor of the event class ``cls`` that takes its fields positionally, in
+    declaration order, and builds the same frozen event as ``cls(**fields)``.
+
+    It exists for the events the planner sends once per simulation or per node: a frozen
+    dataclass's keyword ``__init__`` sets each field through ``object.__setattr__`` and costs
+    about 2.5x more, which a sink attached to the planner would otherwise pay millions of times.
+    Like the dataclass machinery itself, the constructor is generated as source, so that it is
+    one plain function call with a fixed signature.
+    """
+    fields = dataclasses.fields(cls)  # type: ignore[arg-type]
+    namespace: dict[str, Any] = {"_new": object.__new__, "_cls": cls}
+    params, body = [], []
+    for f in fields:
+        if f.default_factory is not MISSING:
+            raise TypeError(f"{cls.__name__}.{f.name}: default factories are not supported")
+        namespace[f"_set_{f.name}"] = getattr(cls, f.name).__set__  # the slot's own setter
+        if f.default is not MISSING:
+            namespace[f"_default_{f.name}"] = f.default
+            params.append(f"{f.name}=_default_{f.name}")
+        else:
+            params.append(f.name)
+        body.append(f"    _set_{f.name}(obj, {f.name})\n")
+    source = (f"def make_{cls.__name__}({', '.join(params)}):\n    obj = _new(_cls)\n"
+              + "".join(body) + "    return obj\n")
+    exec(source, namespace)  # the source is built above from the field names alone
+    made: Callable[..., E] = namespace[f"make_{cls.__name__}"]
+    made.__doc__ = f"{cls.__name__}({', '.join(f.name for f in fields)}), positionally."
+    return made
+
+
 def stream_hash(events: Iterable[Event]) -> str:
     """SHA-256 of a canonical serialisation of the events, in order."""
     h = hashlib.sha256()
@@ -338,13 +384,18 @@ class ListSink:
 
 class Emitter:
     """Fans events out to sinks. ``active`` is False when nobody listens: callers then skip
-    building the event altogether, so planning without sinks costs nothing extra."""
+    building the event altogether, so planning without sinks costs nothing extra.
 
-    __slots__ = ("active", "sinks")
+    The sinks are fixed at construction; ``emit`` is then the sink's own ``handle`` when there
+    is only one (the usual case), which saves a call per event on the planner's hot path."""
+
+    __slots__ = ("active", "emit", "sinks")
 
     def __init__(self, sinks: Sequence[EventSink] = ()) -> None:
-        self.sinks = list(sinks)
+        self.sinks = tuple(sinks)
         self.active = bool(self.sinks)
+        self.emit: Callable[[Event], None] = (
+            self.sinks[0].handle if len(self.sinks) == 1 else self._fan_out)
 
     @property
     def frames_wanted(self) -> bool:
@@ -352,7 +403,13 @@ class Emitter:
         may want them only a few times a second)."""
         return any(getattr(s, "wants_frames", False) for s in self.sinks)
 
-    def emit(self, event: Event) -> None:
-        """Send one event to every sink."""
+    @property
+    def imagined_frames_wanted(self) -> bool:
+        """Whether any sink wants the pixels of imagined frames: its ``wants_imagined_frames``,
+        or ``wants_frames`` when it does not say (a recorder may want real frames alone)."""
+        return any(getattr(s, "wants_imagined_frames", getattr(s, "wants_frames", False))
+                   for s in self.sinks)
+
+    def _fan_out(self, event: Event) -> None:
         for s in self.sinks:
             s.handle(event)

@@ -31,7 +31,7 @@ from alp3d_core.bridge import KinematicBridge
 from alp3d_core.config import MCTSConfig
 from alp3d_core.events import (
     ActionChosen,
-    Backup,
+    Backups,
     Emitter,
     ImaginedFrame,
     NodeEvaluated,
@@ -40,6 +40,7 @@ from alp3d_core.events import (
     PlanningStarted,
     RootAdvanced,
     StatsReset,
+    positional_constructor,
 )
 from alp3d_core.frames import Frame
 from alp3d_core.samplers import CandidateSampler
@@ -50,6 +51,10 @@ from alp3d_core.world_models.base import WorldModel, render_batch
 __all__ = ["Decision", "MCTSPlanner", "score_frames"]
 
 F64 = NDArray[np.float64]
+
+# The events sent per node, built without the keyword constructor's cost.
+_node_expanded = positional_constructor(NodeExpanded)
+_node_evaluated = positional_constructor(NodeEvaluated)
 
 
 @dataclass(frozen=True, slots=True)
@@ -90,12 +95,15 @@ class MCTSPlanner:
         self._c = config.exploration_c
         self._nodes_before = 0
         self._sims_before = 0
+        self._paths: list[tuple[int, ...]] = []  # this cycle's backups, for the Backups event
+        self._values: list[float] = []
         self._last_rule = ""
-        self.search_seconds = 0.0  # time inside simulations run through iter_search
+        self.search_seconds = 0.0  # planning time: inside search()/iter_search, without pauses
 
     # -- tree lifecycle -------------------------------------------------------------------
     def reset(self, q0: F64) -> None:
         """A fresh tree whose root is the measured configuration q0 (7,)."""
+        self._send_backups()
         self.tree = Tree()
         c2w, tcp = self.bridge.c2w_tcp(np.asarray(q0, dtype=np.float64))
         score = self._score_poses(c2w[None], [0])[0] if self.goal is not None else 0.0
@@ -140,11 +148,13 @@ class MCTSPlanner:
     def _emit_evaluations(self, nodes: list[int], frames: list[Frame],
                           scores: list[float]) -> None:
         assert self.emitter is not None
+        emit = self.emitter.emit
+        wanted = self.emitter.imagined_frames_wanted
         for node, frame, s in zip(nodes, frames, scores):
-            has_pixels = frame.hw is not None and self.emitter.frames_wanted
-            self.emitter.emit(NodeEvaluated(node=node, score=float(s), has_frame=has_pixels))
+            has_pixels = wanted and frame.hw is not None
+            emit(_node_evaluated(node, float(s), has_pixels))
             if has_pixels:
-                self.emitter.emit(ImaginedFrame(
+                emit(ImaginedFrame(
                     node=node,
                     rgb=None if frame.rgb is None else frame.rgb.copy(),
                     depth=None if frame.depth is None else frame.depth.copy(),
@@ -168,11 +178,12 @@ class MCTSPlanner:
         depth = t.depth[node] + 1
         first = t.add_nodes(node, depth, self.cycle, qs, actions, c2ws, tcps, scores)
         if self.emitter is not None:
+            # These four arrays were made here and the tree keeps its own copies, so the
+            # events may hold rows of them: nothing else will ever write to them.
+            emit = self.emitter.emit
             for k in range(n):
-                self.emitter.emit(NodeExpanded(node=first + k, parent=node, depth=depth,
-                                               cycle=self.cycle, action=actions[k].copy(),
-                                               q=qs[k].copy(), c2w=c2ws[k].copy(),
-                                               tcp=tcps[k].copy()))
+                emit(_node_expanded(first + k, node, depth, self.cycle, actions[k], qs[k],
+                                    c2ws[k], tcps[k]))
             self._emit_evaluations(list(range(first, first + n)), frames, scores)
         return first
 
@@ -218,14 +229,14 @@ class MCTSPlanner:
             value_sum[i] += value
             max_value[i] = max(max_value[i], value)
         self.simulations_total += 1
-        if self.emitter is not None:
-            self.emitter.emit(Backup(
-                cycle=self.cycle, simulation=self.simulations_total, path=tuple(path),
-                value=float(value), visits=tuple(visits[i] for i in path)))
+        if self.emitter is not None:  # sent as one Backups event when the cycle ends
+            self._paths.append(tuple(path))
+            self._values.append(value)
 
     # -- one planning cycle -------------------------------------------------------------------
     def search(self) -> Decision:
         """Run the budget from the current root and choose the action to execute."""
+        t0 = time.perf_counter()
         self.begin_search()
         if self.config.budget_seconds is not None:
             deadline = time.perf_counter() + self.config.budget_seconds
@@ -234,14 +245,18 @@ class MCTSPlanner:
         else:
             for _ in range(self.config.budget_sims):
                 self.simulate()
-        return self.finish_search()
+        decision = self.finish_search()
+        self.search_seconds += time.perf_counter() - t0
+        return decision
 
     def iter_search(self) -> Generator[int, None, Decision]:
         """:meth:`search` one simulation at a time: yields the simulation count after each,
         returns the decision. A debugger drives it to pause between simulations."""
-        self.begin_search()
-        done = 0
         clock = time.perf_counter
+        t0 = clock()
+        self.begin_search()
+        self.search_seconds += clock() - t0
+        done = 0
         deadline = math.inf
         while True:
             if self.config.budget_seconds is None:
@@ -256,13 +271,17 @@ class MCTSPlanner:
             self.search_seconds += clock() - t0  # planning time alone, without pauses
             done += 1
             yield done
-        return self.finish_search()
+        t0 = clock()
+        decision = self.finish_search()
+        self.search_seconds += clock() - t0
+        return decision
 
     def begin_search(self) -> None:
         """Open a planning cycle (done by :meth:`search`)."""
         if self.goal is None:
             raise RuntimeError("set_goal() must be called before search()")
         t = self.tree
+        self._send_backups()  # those of a cycle that was left unfinished (a debugger moved on)
         self.cycle += 1
         self._nodes_before = len(t)
         self._sims_before = self.simulations_total
@@ -274,6 +293,7 @@ class MCTSPlanner:
     def finish_search(self) -> Decision:
         """Close the planning cycle: choose the action (done by :meth:`search`)."""
         t = self.tree
+        self._send_backups()
         decision = self._choose()
         if self.emitter is not None:
             alive = t.subtree(t.root)
@@ -287,6 +307,13 @@ class MCTSPlanner:
                 best_q=max(finite) if finite else float("nan"),
                 max_depth=max(t.depth[i] for i in alive) - root_depth))
         return decision
+
+    def _send_backups(self) -> None:
+        if self.emitter is not None and self._paths:
+            self.emitter.emit(Backups(
+                cycle=self.cycle, first_simulation=self.simulations_total - len(self._paths) + 1,
+                paths=tuple(self._paths), values=tuple(map(float, self._values))))
+        self._paths, self._values = [], []
 
     def reconfigure(self, config: MCTSConfig) -> None:
         """Use new settings from the next planning cycle on; the tree is kept."""
@@ -303,7 +330,7 @@ class MCTSPlanner:
         qs = [t.q_value(j, max_backup=self.config.f3_max_backup) for j in kids]
         visits = [t.visits[j] for j in kids]
         explore = [self._c * math.sqrt(log_n / v) if v > 0 else math.inf for v in visits]
-        zero = [bool(np.max(np.abs(t.action[j])) <= eps) for j in kids]
+        zero = (np.abs(t.action[kids]).max(axis=1) <= eps).tolist() if kids else []
         return kids, qs, visits, explore, zero
 
     def _choose(self) -> Decision:

@@ -1,6 +1,6 @@
 """Rebuild planner views from an event stream alone.
 
-:class:`TreeRebuilder` replays NodeExpanded, NodeEvaluated, Backup, StatsReset and RootAdvanced
+:class:`TreeRebuilder` replays NodeExpanded, NodeEvaluated, Backups, StatsReset and RootAdvanced
 events into a :class:`~alp3d_core.tree.Tree`, so that a recording (or any sink) can show the
 same tree snapshots the live planner had, without touching the planner.
 """
@@ -11,7 +11,7 @@ import json
 import math
 
 from alp3d_core.events import (
-    Backup,
+    Backups,
     EpisodeStarted,
     Event,
     NodeEvaluated,
@@ -22,7 +22,15 @@ from alp3d_core.events import (
 )
 from alp3d_core.tree import NO_PARENT, Tree, TreeSnapshot
 
-__all__ = ["TreeRebuilder"]
+__all__ = ["TreeRebuilder", "split_backups"]
+
+
+def split_backups(event: Backups) -> list[Backups]:
+    """One Backups event per simulation of ``event``, in order (to step through a recorded
+    cycle simulation by simulation)."""
+    return [Backups(cycle=event.cycle, first_simulation=event.first_simulation + k,
+                    paths=(path,), values=(value,))
+            for k, (path, value) in enumerate(zip(event.paths, event.values))]
 
 
 class TreeRebuilder:
@@ -54,11 +62,13 @@ class TreeRebuilder:
         elif isinstance(event, NodeEvaluated):
             if event.node < len(t):
                 t.score[event.node] = event.score
-        elif isinstance(event, Backup):
-            for i in event.path:
-                t.visits[i] += 1
-                t.value_sum[i] += event.value
-                t.max_value[i] = max(t.max_value[i], event.value)
+        elif isinstance(event, Backups):
+            visits, value_sum, max_value = t.visits, t.value_sum, t.max_value
+            for path, value in zip(event.paths, event.values):
+                for i in path:
+                    visits[i] += 1
+                    value_sum[i] += value
+                    max_value[i] = max(max_value[i], value)
         elif isinstance(event, StatsReset):
             for i in event.nodes:
                 t.visits[i], t.value_sum[i], t.max_value[i] = 0, 0.0, -math.inf

@@ -90,16 +90,74 @@ def _sims_per_s(scene: Any, bridge: KinematicBridge, wm: Any, sims: int) -> floa
     return sims / (time.perf_counter() - t)
 
 
-def _episode_sims_per_s(sinks: list[EventSink], seed: int = 0, episode: int = 0) -> float:
-    """Simulations per second of wall time over a whole episode (all work included)."""
-    runner = EpisodeRunner(AgentConfig(mcts=MCTSConfig(budget_sims=64)), seed, episode,
+def _episode_cost(sinks: list[EventSink], seed: int = 0, episode: int = 0,
+                  world_model: str = "geometric") -> tuple[float, float, int]:
+    """One whole episode of 3d-alp: (planning seconds, wall seconds, simulations). Planning
+    time is the planner's own clock (inside its search cycles), the time a sink can slow down
+    while the arm waits; wall time includes physics, real frames and the sinks' drawing."""
+    runner = EpisodeRunner(AgentConfig(world_model=world_model,
+                                       mcts=MCTSConfig(budget_sims=64)), seed, episode,
                            sinks=sinks)
+    planner = runner.agent.planner  # type: ignore[attr-defined]
     t = time.perf_counter()
     for step in STEPS:
         runner.run_step(*step)
-    sims = runner.agent.planner.simulations_total  # type: ignore[attr-defined]
     runner.finish()
-    return sims / (time.perf_counter() - t)
+    for s in sinks:
+        close = getattr(s, "close", None)
+        if close is not None:
+            close()  # a recorder's last flush is part of what recording costs
+    return planner.search_seconds, time.perf_counter() - t, planner.simulations_total
+
+
+def _episode_sims_per_s(sinks: list[EventSink], seed: int = 0, episode: int = 0) -> float:
+    """Simulations per second of wall time over a whole episode (all work included)."""
+    _, wall, sims = _episode_cost(sinks, seed, episode)
+    return sims / wall
+
+
+def _recording_costs(quick: bool) -> dict[str, Any]:
+    """What recording an episode to .rrd costs: planning time and wall time with the rerun
+    sink over those of the same episode without it, and bytes written; with the geometric
+    oracle (real camera frames on and off) and with the MuJoCo world model (imagined frames
+    of every evaluated node on and off).
+
+    Planning is a small part of an episode (about 15 ms of 1.5 s with the oracle), so each
+    recorded run is paired with a run without the sink just before it, over several episodes
+    and repeats, and the ratio is one of summed times."""
+    import rerun as rr
+
+    from alp3d_viz.record.rerun_sink import RerunSink
+
+    runs = {"geometric": (2, 1) if quick else (5, 2), "mujoco": (1, 1) if quick else (2, 1)}
+    cases = {"": ("geometric", True, 0), "_no_frames": ("geometric", False, 0),
+             "_imagined": ("mujoco", True, 1), "_mujoco_no_imagined": ("mujoco", True, 0)}
+    out: dict[str, Any] = {}
+    for suffix, (wm, frames, imagined_every) in cases.items():
+        episodes, repeats = runs[wm]
+        base, recorded = np.zeros(2), np.zeros(2)  # planning s, wall s
+        sizes: list[float] = []
+        for e in range(episodes):
+            for _ in range(repeats):
+                b = _episode_cost([], 0, e, wm)
+                with tempfile.TemporaryDirectory() as d:
+                    path = Path(d) / "b.rrd"
+                    rec = rr.RecordingStream("alp3d-bench")
+                    rec.set_log_time_enabled(False)
+                    rec.save(str(path))
+                    r = _episode_cost([RerunSink(rec, frames=frames,
+                                                 imagined_every=imagined_every)], 0, e, wm)
+                    sizes.append(path.stat().st_size)
+                if r[2] != b[2]:
+                    raise RuntimeError("recording changed what the planner did")
+                base += b[:2]
+                recorded += r[:2]
+        out[f"record_planning_slowdown{suffix}"] = recorded[0] / base[0]
+        out[f"record_episode_slowdown{suffix}"] = recorded[1] / base[1]
+        out[f"rrd_bytes_per_episode{suffix}"] = _stats(sizes)[0]
+        out[f"episode_planning_s{'' if wm == 'geometric' else '_mujoco'}"] = (
+            base[0] / (episodes * repeats))
+    return out
 
 
 def _viser_ratio(quick: bool) -> tuple[float | None, dict[str, Any]]:
@@ -177,17 +235,6 @@ def _browse(url: str, stop: threading.Event, info: dict[str, Any]) -> None:
             ctx.close()
     except Exception as exc:
         info["error"] = f"{type(exc).__name__}: {exc}"
-
-
-def _rrd_bytes(frames: bool) -> tuple[int, float]:
-    from alp3d_viz.record.commands import record_episodes
-
-    with tempfile.TemporaryDirectory() as d:
-        out = Path(d) / "e.rrd"
-        t = time.perf_counter()
-        record_episodes(AgentConfig(), seed=0, episodes=[0], out=out, frames=frames,
-                        imagined_every=1 if frames else 0, progress=False)
-        return out.stat().st_size, time.perf_counter() - t
 
 
 def _tree_memory(actions_per_step: int) -> dict[str, Any]:
@@ -293,44 +340,11 @@ def run_bench(*, quick: bool = False, progress: Callable[[str], None] = print) -
     listed = _stats([_episode_sims_per_s([ListSink()], 0, e) for e in range(ep_reps)])[0]
     r["sink_ratio_list"] = listed / base
     try:
-        import rerun as rr
-
-        from alp3d_viz.record.rerun_sink import RerunSink
-
-        def rerun_rate(e: int) -> float:
-            with tempfile.TemporaryDirectory() as dd:
-                rec = rr.RecordingStream("alp3d-bench")
-                rec.save(str(Path(dd) / "b.rrd"))
-                sink = RerunSink(rec)
-                rate = _episode_sims_per_s([sink], 0, e)
-                sink.close()
-                return rate
-
-        def rerun_rate_no_frames(e: int) -> float:
-            with tempfile.TemporaryDirectory() as dd:
-                rec = rr.RecordingStream("alp3d-bench")
-                rec.save(str(Path(dd) / "b.rrd"))
-                sink = RerunSink(rec, frames=False, imagined_every=0)
-                rate = _episode_sims_per_s([sink], 0, e)
-                sink.close()
-                return rate
-
-        def rerun_cycle() -> float:
-            with tempfile.TemporaryDirectory() as dd:
-                rec = rr.RecordingStream("alp3d-bench")
-                rec.save(str(Path(dd) / "c.rrd"))
-                sink = RerunSink(rec, frames=False, imagined_every=0)
-                ms = cycle(geo, lambda: [sink])
-                sink.close()
-                return ms
-
-        r["planning_ratio_rerun"] = r["cycle_ms_d2b4_geometric"] / _repeat(rerun_cycle, reps)[0]
-        r["sink_ratio_rerun"] = _stats([rerun_rate(e) for e in range(ep_reps)])[0] / base
-        r["sink_ratio_rerun_no_frames"] = _stats(
-            [rerun_rate_no_frames(e) for e in range(ep_reps)])[0] / base
-        r["rrd_bytes_per_episode"], r["record_s_per_episode"] = _rrd_bytes(frames=True)
-        r["rrd_bytes_per_episode_no_frames"], r["record_s_per_episode_no_frames"] = _rrd_bytes(
-            frames=False)
+        r.update(_recording_costs(quick))
+        # Whole-episode throughput with the recorder, as for the other sinks (a ratio to no
+        # sink: below 1 is slower).
+        r["sink_ratio_rerun"] = 1 / r["record_episode_slowdown"]
+        r["sink_ratio_rerun_no_frames"] = 1 / r["record_episode_slowdown_no_frames"]
     except ImportError:
         r["sink_ratio_rerun"] = r["rrd_bytes_per_episode"] = None
     ratio, info = _viser_ratio(quick)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -16,6 +17,7 @@ from alp3d_core.events import (
     MemoryUpdated,
     NodeExpanded,
     StepEnded,
+    positional_constructor,
 )
 
 FAST = AgentConfig(mcts=MCTSConfig(budget_sims=24))
@@ -47,6 +49,27 @@ def test_events_round_trip_through_json(recorded: tuple[ListSink, object]) -> No
     assert kinds >= set(EVENT_TYPES) - {"imagined_frame"}  # no pixels from the geometric oracle
 
 
+def test_positional_constructors_build_the_same_frozen_events(
+        recorded: tuple[ListSink, object]) -> None:
+    sink, _ = recorded
+    seen = set()
+    for e in sink.events:
+        if type(e) in seen:
+            continue
+        seen.add(type(e))
+        values = [getattr(e, f.name) for f in dataclasses.fields(e)]  # type: ignore[arg-type]
+        made = positional_constructor(type(e))(*values)
+        assert type(made) is type(e) and made.to_dict() == e.to_dict()
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            setattr(made, dataclasses.fields(made)[0].name, 1)  # type: ignore[arg-type]
+    assert len(seen) >= len(EVENT_TYPES) - 1
+    memory = next(e for e in sink.events if isinstance(e, MemoryUpdated))
+    fields = [getattr(memory, f.name) for f in dataclasses.fields(memory)][:-1]
+    assert positional_constructor(MemoryUpdated)(*fields).lookup_missed is False  # the default
+    with pytest.raises(TypeError):
+        positional_constructor(MemoryUpdated)(*fields[:-1])  # a field missing
+
+
 def test_bad_event_dict_is_refused() -> None:
     with pytest.raises(ValueError, match="unknown event kind"):
         event_from_dict({"kind": "teleport"})
@@ -72,8 +95,8 @@ def test_no_sink_builds_no_event(monkeypatch: pytest.MonkeyPatch) -> None:
     def boom(*args: object, **kwargs: object) -> None:
         raise AssertionError("an event was built with no sink attached")
 
-    for name in ("NodeExpanded", "NodeEvaluated", "Backup", "ActionChosen", "PlanningStarted",
-                 "PlanningEnded", "RootAdvanced"):
+    for name in ("_node_expanded", "_node_evaluated", "Backups", "NodeExpanded", "ActionChosen",
+                 "PlanningStarted", "PlanningEnded", "RootAdvanced"):
         monkeypatch.setattr(mcts_module, name, boom)
     result = run_episode(FAST, 0, 2)
     assert len(result.steps) == 5

@@ -10,7 +10,7 @@ import pytest
 
 from alp3d_core.bridge import KinematicBridge
 from alp3d_core.config import MCTSConfig, SamplerConfig
-from alp3d_core.events import Backup, Emitter, ListSink, NodeExpanded
+from alp3d_core.events import Backups, Emitter, ListSink, NodeExpanded
 from alp3d_core.frames import Frame
 from alp3d_core.mcts import MCTSPlanner
 from alp3d_core.samplers import make_sampler
@@ -203,9 +203,20 @@ def test_backup_events_match_tree(scene: E3Scene, bridge: KinematicBridge) -> No
     p.reset(scene.home_q)
     p.set_goal(GOAL)
     p.search()
-    backups = sink.of(Backup)
-    assert len(backups) == 25
-    assert backups[-1].visits[0] == 25 and backups[-1].path[0] == p.tree.root
+    (backups,) = sink.of(Backups)  # one event for the cycle, sent before the choice
+    assert sink.events.index(backups) < next(
+        i for i, e in enumerate(sink.events) if type(e).__name__ == "ActionChosen")
+    assert len(backups.paths) == len(backups.values) == 25
+    assert (backups.first_simulation, backups.last_simulation) == (1, 25)
+    assert all(path[0] == p.tree.root for path in backups.paths)
+    visits = [0] * len(p.tree)  # every node's visits are the paths through it
+    for path in backups.paths:
+        for i in path:
+            visits[i] += 1
+    assert visits == p.tree.visits
+    best = [max((v for path, v in zip(backups.paths, backups.values) if i in path),
+                default=-math.inf) for i in range(len(p.tree))]
+    assert best == p.tree.max_value
 
 
 # -- golden search ----------------------------------------------------------------------------

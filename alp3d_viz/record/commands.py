@@ -135,7 +135,8 @@ def register(sub: Any) -> None:
     r.add_argument("--out", help="recordings/NAME.rrd")
     r.add_argument("--no-frames", action="store_true", help="leave real camera frames out")
     r.add_argument("--imagined-every", type=int, default=1,
-                   help="log every k-th imagined frame (0: none)")
+                   help="show every k-th imagined frame (MuJoCo world model); 0 keeps "
+                        "imagined pixels out of the file altogether")
     r.add_argument("--quiet", action="store_true")
     add_agent_arguments(r)
     r.set_defaults(func=_cmd_record)

@@ -18,7 +18,7 @@ from alp3d_core.config import AgentConfig, config_from_dict
 from alp3d_core.events import (
     ActionChosen,
     AnchorUpdated,
-    Backup,
+    Backups,
     EpisodeEnded,
     EpisodeStarted,
     Event,
@@ -26,7 +26,7 @@ from alp3d_core.events import (
     StepEnded,
     StepStarted,
 )
-from alp3d_core.replay import TreeRebuilder
+from alp3d_core.replay import TreeRebuilder, split_backups
 from alp3d_core.tree import TreeSnapshot
 from alp3d_viz.live.session import GRANULARITIES, STOPS, SessionStatus
 
@@ -35,7 +35,7 @@ __all__ = ["RecordedSession", "point_of"]
 
 def point_of(event: Event) -> str | None:
     """The pause point an event closes, if any."""
-    if isinstance(event, Backup):
+    if isinstance(event, Backups):
         return "simulation"
     if isinstance(event, ActionChosen):
         return "cycle"
@@ -52,7 +52,14 @@ class RecordedSession:
     """Plays a list of events into sinks under UI commands."""
 
     def __init__(self, events: Sequence[Event]) -> None:
-        self.events = list(events)
+        # A cycle's backups arrive as one event; split them so that stepping (and positions)
+        # go simulation by simulation, as in the live debugger.
+        self.events: list[Event] = []
+        for e in events:
+            if isinstance(e, Backups) and len(e.paths) > 1:
+                self.events.extend(split_backups(e))
+            else:
+                self.events.append(e)
         starts = [e for e in self.events if isinstance(e, EpisodeStarted)]
         if not starts:
             raise ValueError("the recording has no episode start")

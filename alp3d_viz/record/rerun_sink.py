@@ -35,7 +35,7 @@ from alp3d_core.config import SceneConfig, config_from_dict
 from alp3d_core.events import (
     ActionChosen,
     AnchorUpdated,
-    Backup,
+    Backups,
     EpisodeEnded,
     EpisodeStarted,
     Event,
@@ -63,6 +63,11 @@ __all__ = ["EVENTS_ENTITY", "RerunSink", "blueprint", "decode_event", "encode_ev
 EVENTS_ENTITY = "events"
 _ROBOT_BODIES = ("link0", "link1", "link2", "link3", "link4", "link5", "link6", "link7", "hand",
                  "left_finger", "right_finger")
+
+
+# What the planner sends while it searches: handled in bulk after the cycle.
+_SEARCH_EVENTS = frozenset({Backups, NodeExpanded, NodeEvaluated, ImaginedFrame, StatsReset,
+                            PlanningStarted, PlanningEnded, ActionChosen, RootAdvanced})
 
 
 def encode_event(event: Event) -> str:
@@ -116,12 +121,14 @@ class RerunSink:
         """``frames``: log real camera frames; ``imagined_every``: log every k-th imagined
         frame (0: none)."""
         self.rec = rec
-        self.wants_frames = frames or imagined_every > 0
+        self.wants_frames = frames
+        self.wants_imagined_frames = imagined_every > 0
         self._frames = frames
         self._imagined_every = imagined_every
         self._imagined_seen = 0
         self._index = 0
-        self._pending: list[tuple[int, Event]] = []
+        self._pending: list[Event] = []  # not yet encoded into the file
+        self._applied = 0  # how many of them have been applied (tree, timelines, frames)
         self._choice: ActionChosen | None = None
         self._planning: list[Event] = []
         self._simulation = 0
@@ -203,23 +210,14 @@ class RerunSink:
     # -- the sink ----------------------------------------------------------------------------
     def handle(self, event: Event) -> None:
         """Translate one event."""
-        rec = self.rec
-        # Events are kept as they are and encoded when the arm moves or a step ends: nothing
-        # heavier than an append happens while the planner is searching.
-        self._pending.append((self._index, event))
-        self._index += 1
-        self._tree.handle(event)
-        if isinstance(event, Backup):
-            self._simulation = event.simulation
-            return  # the hot path: nothing to draw per simulation
-        if isinstance(event, (NodeExpanded, NodeEvaluated, StatsReset, RootAdvanced,
-                              PlanningStarted)):
-            return  # shown through the tree, drawn after each planning cycle
-        if isinstance(event, (PlanningEnded, ActionChosen)):
-            self._planning.append(event)  # logged after the cycle, off the planner's clock
-            if isinstance(event, ActionChosen):
-                self._choice = event
+        # While the planner searches, an event is only appended: the tree it describes is
+        # rebuilt, imagined frames are logged and everything is encoded once the arm moves
+        # (or a step ends), so that recording adds almost nothing to planning time.
+        self._pending.append(event)
+        if type(event) in _SEARCH_EVENTS:
             return
+        self._catch_up()
+        rec = self.rec
         rec.set_time("event", sequence=self._index - 1)
         rec.set_time("simulation", sequence=self._simulation)
         if isinstance(event, EpisodeStarted):
@@ -273,11 +271,6 @@ class RerunSink:
                                          image_plane_distance=0.05))
             if event.rgb is not None:
                 rec.log(f"{path}/rgb", rr.Image(event.rgb).compress(jpeg_quality=85))
-        elif isinstance(event, ImaginedFrame):
-            self._imagined_seen += 1
-            k = self._imagined_every
-            if k > 0 and (self._imagined_seen - 1) % k == 0 and event.rgb is not None:
-                rec.log("imagined", rr.Image(event.rgb).compress(jpeg_quality=85))
         elif isinstance(event, Perceived):
             if len(event.labels):
                 rec.log("world/targets/perceived", rr.Points3D(
@@ -317,19 +310,42 @@ class RerunSink:
                                                level=rr.TextLogLevel.DEBUG))
         self._planning = []
 
+    def _catch_up(self) -> None:
+        """Apply the events appended since the last call (see :meth:`handle`), in order."""
+        for event in self._pending[self._applied:]:
+            self._index += 1
+            self._tree.handle(event)
+            if isinstance(event, Backups):
+                self._simulation = event.last_simulation
+            elif isinstance(event, (PlanningEnded, ActionChosen)):
+                self._planning.append(event)  # logged with the tree, after the cycle
+                if isinstance(event, ActionChosen):
+                    self._choice = event
+            elif isinstance(event, ImaginedFrame):
+                self._imagined_seen += 1
+                k = self._imagined_every
+                if k > 0 and (self._imagined_seen - 1) % k == 0 and event.rgb is not None:
+                    self.rec.set_time("event", sequence=self._index - 1)
+                    self.rec.set_time("simulation", sequence=self._simulation)
+                    self.rec.log("imagined", rr.Image(event.rgb).compress(jpeg_quality=85))
+        self._applied = len(self._pending)
+
     def _flush_events(self) -> None:
         # Raw events go out in columns, one send per planning cycle: logging them one by one
         # would cost more than the planning that made them.
         if not self._pending:
             return
-        index = [i for i, _ in self._pending]
-        values = [encode_event(e) for _, e in self._pending]
-        self._pending = []
-        self.rec.send_columns(EVENTS_ENTITY, indexes=[rr.TimeColumn("event", sequence=index)],
-                              columns=rr.AnyValues.columns(json=values))
+        first = self._index - len(self._pending)
+        values = [encode_event(e) for e in self._pending]
+        self._pending, self._applied = [], 0
+        self.rec.send_columns(
+            EVENTS_ENTITY,
+            indexes=[rr.TimeColumn("event", sequence=range(first, first + len(values)))],
+            columns=rr.AnyValues.columns(json=values))
 
     def close(self) -> None:
         """Flush everything and finish the file (writes its footer)."""
+        self._catch_up()
         self._log_planning()
         self._flush_events()
         self.rec.flush()
