@@ -28,6 +28,7 @@ import dataclasses
 import hashlib
 import io
 import json
+from collections import deque
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,8 +41,8 @@ from alp3d_core.errors import Alp3dError, ConfigError
 from alp3d_core.frames import Frame
 from alp3d_core.scene import E3Scene
 
-__all__ = ["CHECKPOINT", "LatentConfig", "LatentScorer", "LatentWorldModel", "blend",
-           "load_latent_world_model", "train_latent"]
+__all__ = ["CHECKPOINT", "LatentConfig", "LatentScorer", "LatentWorldModel", "RealLatent",
+           "blend", "cosine", "load_latent_world_model", "train_latent"]
 
 CHECKPOINT = Path(__file__).with_name("latent_wm.pt")
 F64 = NDArray[np.float64]
@@ -112,8 +113,27 @@ def _build(cfg: LatentConfig) -> tuple[Any, Any]:
     return encoder, predictor
 
 
+def cosine(z: NDArray[np.float32], others: NDArray[np.float32]) -> NDArray[np.float32]:
+    """Cosine similarity of (..., D) latents ``z`` and ``others`` (broadcast), in [-1, 1]."""
+    num = np.sum(z * others, axis=-1)
+    return num / (np.linalg.norm(z, axis=-1) * np.linalg.norm(others, axis=-1) + 1e-8)
+
+
+@dataclass(frozen=True, slots=True)
+class RealLatent:
+    """A real wrist frame the model was anchored on, with its encoding (for lookups: the
+    debugger shows the real frame whose latent is nearest a node's predicted one)."""
+
+    observation: int  # 0 for the first real frame of the episode, then one per action
+    c2w: F64  # (4, 4) where the wrist camera was
+    z: NDArray[np.float32]  # (D,) Enc(I_real)
+    rgb: NDArray[np.uint8]  # (H, W, 3) the real frame
+
+
 class LatentWorldModel:
     """``render(c2w) -> Frame`` with a predicted latent, anchored by real wrist frames."""
+
+    history_size = 512  # real frames kept for lookups: an E3 episode has about 55
 
     def __init__(self, scene: E3Scene, encoder: Any, predictor: Any, cfg: LatentConfig,
                  *, alpha: float | None = None) -> None:
@@ -122,9 +142,18 @@ class LatentWorldModel:
         self.encoder.eval()
         self.predictor.eval()
         self._p_ct = scene.T_cam_tcp[:3, 3].copy()
-        self.z_ref: NDArray[np.float32] = np.zeros(cfg.latent_dim, np.float32)
-        self.c2w_ref: F64 = np.eye(4)
+        self.history: deque[RealLatent] = deque(maxlen=self.history_size)
+        self.z_ref: NDArray[np.float32]
+        self.c2w_ref: F64
+        self.anchored: bool
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the reference and the real frames kept (a new episode)."""
+        self.z_ref = np.zeros(self.cfg.latent_dim, np.float32)
+        self.c2w_ref = np.eye(4)
         self.anchored = False
+        self.history.clear()
 
     # -- encoding ----------------------------------------------------------------------------
     def encode(self, rgb: NDArray[np.uint8]) -> NDArray[np.float32]:
@@ -164,10 +193,38 @@ class LatentWorldModel:
         wrist = real_frames.get("wrist")
         if wrist is None or wrist.rgb is None:
             raise Alp3dError("the latent world model needs the real wrist RGB frame")
-        z_real = self.encode(wrist.rgb)
+        self.anchor_on(wrist.rgb, wrist.c2w)
+
+    def anchor_on(self, rgb: NDArray[np.uint8], c2w: F64) -> None:
+        """Eq. 2 for one real wrist frame (H, W, 3) seen from c2w (4, 4); the first frame of
+        an episode anchors directly. Also replays a recording's wrist frames."""
+        z_real = self.encode(rgb)
         self.z_ref = z_real if not self.anchored else blend(z_real, self.z_ref, self.alpha)
-        self.c2w_ref = wrist.c2w.copy()
+        self.c2w_ref = np.array(c2w, dtype=np.float64)
         self.anchored = True
+        n = self.history[-1].observation + 1 if self.history else 0
+        self.history.append(RealLatent(n, self.c2w_ref, z_real, rgb.copy()))
+
+    # -- reading the latent space --------------------------------------------------------------
+    def goal_similarity(self, z: NDArray[np.float32], c2w: F64, tcp: F64,
+                        goal_position: F64) -> NDArray[np.float64]:
+        """``(1 + cos(z, z_goal)) / 2`` in [0, 1] for (N, D) latents at (N, 4, 4) poses whose
+        TCPs are (N, 3): the goal latent of each is predicted at its own camera orientation
+        moved so that its TCP sits at the goal (3,). This is what :class:`LatentScorer`
+        scores."""
+        at_goal = np.array(c2w, dtype=np.float64)
+        at_goal[:, :3, 3] += np.asarray(goal_position) - tcp
+        sim = np.clip((cosine(z, self.predict(at_goal)) + 1.0) / 2.0, 0.0, 1.0)
+        return sim.astype(np.float64)
+
+    def nearest_real(self, z: NDArray[np.float32]) -> tuple[RealLatent, float] | None:
+        """The real frame of this episode whose latent is nearest ``z`` (D,) by cosine
+        similarity, with that similarity; None before the first real frame."""
+        if not self.history:
+            return None
+        sims = cosine(z[None], np.stack([h.z for h in self.history]))
+        best = int(np.argmax(sims))
+        return self.history[best], float(sims[best])
 
     wants_real_rgb = True
 
@@ -199,12 +256,7 @@ class LatentScorer:
         z = np.stack([f.latent for f in frames])  # type: ignore[misc]
         c2w = np.stack([f.c2w for f in frames])
         tcp = np.stack([f.tcp for f in frames])
-        at_goal = c2w.copy()
-        at_goal[:, :3, 3] += goal.position - tcp
-        zg = self.world_model.predict(at_goal)
-        cos = np.sum(z * zg, axis=1) / (np.linalg.norm(z, axis=1) * np.linalg.norm(zg, axis=1)
-                                        + 1e-8)
-        return np.clip((cos + 1.0) / 2.0, 0.0, 1.0).astype(float).tolist()
+        return self.world_model.goal_similarity(z, c2w, tcp, goal.position).tolist()
 
 
 def _resize(rgb: NDArray[np.uint8], size: int) -> NDArray[np.uint8]:

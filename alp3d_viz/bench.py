@@ -409,14 +409,20 @@ def table(r: dict[str, Any]) -> str:
          f"bound {r['tree_node_bound']} = actions x (B + B^2 + 2) + 1"),
         ("planning throughput, in-memory sink", f(r["planning_ratio_list"]) + "x", "—", "",
          f"whole episode: {f(r['sink_ratio_list'])}x (real frames rendered for it)"),
-        ("planning throughput, rerun sink", f(r.get("planning_ratio_rerun")) + "x", "—", "",
-         f"whole episode: {f(r.get('sink_ratio_rerun'))}x, without frames "
-         f"{f(r.get('sink_ratio_rerun_no_frames'))}x"),
+        ("recording to .rrd: planning time per episode", f(r.get("record_planning_slowdown"))
+         + "x", "—", "", f"without real frames {f(r.get('record_planning_slowdown_no_frames'))}x;"
+         f" MuJoCo WM with imagined frames {f(r.get('record_planning_slowdown_imagined'))}x, "
+         f"without {f(r.get('record_planning_slowdown_mujoco_no_imagined'))}x"),
+        ("recording to .rrd: whole episode wall time", f(r.get("record_episode_slowdown"))
+         + "x", "—", "", f"without real frames {f(r.get('record_episode_slowdown_no_frames'))}x;"
+         f" MuJoCo WM with imagined frames {f(r.get('record_episode_slowdown_imagined'))}x"),
         ("simulations / wall second, live viser + browser", f(r["sink_ratio_viser"]) + "x",
          "—", "", f"playing at full speed, drawing, browser connected: "
          f"{r['viser_detail'].get('browser')}"),
         ("bytes per recorded episode", f(r.get("rrd_bytes_per_episode"), "{:,.0f}"), "—", "",
-         f"no frames: {f(r.get('rrd_bytes_per_episode_no_frames'), '{:,.0f}')}"),
+         f"no real frames: {f(r.get('rrd_bytes_per_episode_no_frames'), '{:,.0f}')}; MuJoCo WM "
+         f"with imagined frames: {f(r.get('rrd_bytes_per_episode_imagined'), '{:,.0f}')}, "
+         f"without: {f(r.get('rrd_bytes_per_episode_mujoco_no_imagined'), '{:,.0f}')}"),
         ("E3 small run (1 seed x 2 episodes), --workers 2", f(r.get("e3_small_s_workers2"),
                                                              "{:.1f}") + " s", "—", "", ""),
         ("E3 full default run, serial", f(r.get("e3_full_s_serial"), "{:.1f}") + " s", "—", "",

@@ -201,6 +201,9 @@ class LiveApp:
             self.inspect_md = gui.add_markdown("Click a node of the tree.")
             self.imagined_img = gui.add_image(np.zeros((120, 160, 3), np.uint8),
                                               label="imagined frame")
+            self.nearest_img = gui.add_image(np.zeros((120, 160, 3), np.uint8),
+                                             label="nearest real frame (latent lookup)",
+                                             visible=False)
             self.legend = gui.add_html(legend_html(0.0, 1.0))
             self.in_min_visits = gui.add_slider("hide nodes with fewer visits than", 0, 50, 1, 0)
             self.in_whole = gui.add_checkbox("whole persistent tree (off: this cycle)", True)
@@ -315,6 +318,7 @@ class LiveApp:
             f"| TCP (m) | {_fmt_vec(snap.tcp[node])} |",
         ]
         c2w = snap.c2w[node]
+        lines += self._latent_lines(c2w, snap.tcp[node], ep.planning_goal, cfg.world_model)
         lines += ["", "c2w:", "```", *(" ".join(f"{x:+.4f}" for x in row) for row in c2w), "```"]
         self.inspect_md.content = "\n".join(lines)
         self.ghost.show(snap.q[node])
@@ -331,6 +335,39 @@ class LiveApp:
                 self.imagined_img.image = img
         self.server.scene.add_icosphere("/inspect/selected", radius=0.012, color=GOLD,
                                         position=tuple(snap.tcp[node]), opacity=0.6)
+
+    def _latent_lines(self, c2w: np.ndarray, tcp: np.ndarray, goal: np.ndarray | None,
+                      world_model: str) -> list[str]:
+        """With the learned world model: the node's latent similarity to the goal (what the
+        latent scorer scores) and the real wrist frame of this episode nearest to its latent
+        in latent space (a lookup among the frames the model was anchored on, not a decoder),
+        with how far that frame's camera was from the node's."""
+        wm = self.session.latent_model()
+        if wm is None:
+            self.nearest_img.visible = False
+            if world_model == "latent":
+                return ["", "_latent: no real wrist frame yet (or none recorded), so no "
+                        "reference to predict from_"]
+            return []
+        z = wm.predict(c2w[None])[0]
+        lines = ["", "**latent space** (learned world model, from the current reference)",
+                 "", "| | |", "|---|---|"]
+        if goal is not None:
+            sim = float(wm.goal_similarity(z[None], c2w[None], tcp[None], goal)[0])
+            lines.append(f"| similarity to the goal | {sim:.4f} |")
+        found = wm.nearest_real(z)
+        if found is None:
+            self.nearest_img.visible = False
+            return lines
+        real, cos = found
+        offset = float(np.linalg.norm(real.c2w[:3, 3] - c2w[:3, 3]))
+        turn = float(np.degrees(np.arccos(np.clip(
+            (np.trace(real.c2w[:3, :3].T @ c2w[:3, :3]) - 1.0) / 2.0, -1.0, 1.0))))
+        lines += [f"| nearest real frame | observation {real.observation}, cosine {cos:.4f} |",
+                  f"| its camera from this node's | {offset * 100:.1f} cm, {turn:.1f}° |"]
+        self.nearest_img.image = real.rgb
+        self.nearest_img.visible = True
+        return lines
 
     # -- drawing --------------------------------------------------------------------------------
     def _draw_loop(self) -> None:

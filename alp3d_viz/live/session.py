@@ -13,6 +13,7 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 from alp3d_core.config import AgentConfig, MCTSConfig
 from alp3d_core.episode import EpisodeResult, EpisodeRunner
@@ -193,6 +194,13 @@ class PlannerSession:
                 return True
             time.sleep(0.01)
         return False
+
+    def latent_model(self) -> Any:
+        """The learned latent world model the agent plans with, or None for another world
+        model. The inspector only reads it (its latent space, the real frames it keeps)."""
+        with self._lock:
+            wm = self._runner.world_model if self._runner is not None else None
+        return wm if hasattr(wm, "nearest_real") else None
 
     def runner_world(self) -> EpisodeRunner | None:
         """The current runner, for read-only scene facts (model, targets) — never its planner."""

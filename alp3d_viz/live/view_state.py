@@ -28,6 +28,7 @@ from alp3d_core.events import (
     MemoryUpdated,
     Perceived,
     PlanningEnded,
+    PlanningStarted,
     RealFrame,
     StepEnded,
     StepStarted,
@@ -63,6 +64,7 @@ class _Episode:
     steps: list[StepEnded] = field(default_factory=list)
     last_choice: ActionChosen | None = None
     last_planning: PlanningEnded | None = None
+    planning_goal: NDArray[np.float64] | None = None  # (3,) the goal the planner plans for
     actions: int = 0
 
 
@@ -142,6 +144,8 @@ class ViewState:
                 finite = [q for q in event.q if not math.isnan(q)]
                 if len(finite) > 1 and max(finite) - min(finite) < 1e-12:
                     fire = ("flat_q", f"Q = {finite[0]:.4f} for all {len(finite)} children")
+            elif isinstance(event, PlanningStarted):
+                ep.planning_goal = event.goal
             elif isinstance(event, PlanningEnded):
                 ep.last_planning = event
             elif isinstance(event, StepEnded):

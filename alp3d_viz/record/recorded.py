@@ -13,8 +13,9 @@ import json
 import threading
 import time
 from collections.abc import Callable, Sequence
+from typing import Any
 
-from alp3d_core.config import AgentConfig, config_from_dict
+from alp3d_core.config import AgentConfig, SceneConfig, config_from_dict
 from alp3d_core.events import (
     ActionChosen,
     AnchorUpdated,
@@ -23,6 +24,7 @@ from alp3d_core.events import (
     EpisodeStarted,
     Event,
     EventSink,
+    RealFrame,
     StepEnded,
     StepStarted,
 )
@@ -68,6 +70,16 @@ class RecordedSession:
         self._config = config_from_dict(AgentConfig, cfg)
         self.seed, self.episode = self._first.seed, self._first.episode
         self._points = [point_of(e) for e in self.events]
+        # With the learned world model, its latent reference is rebuilt from the recorded
+        # real wrist frames (Eq. 2 replayed), so the inspector can read the latent space.
+        self._latent: Any = None
+        if self._config.world_model == "latent":
+            from alp3d_core.latent import load_latent_world_model
+            from alp3d_core.scene import build_scene
+
+            scene_cfg = json.loads(self._first.config_json)["scene"]
+            self._latent = load_latent_world_model(
+                build_scene(config_from_dict(SceneConfig, scene_cfg)))
         self._lock = threading.RLock()
         self._sinks: list[EventSink] = []
         self._resetters: list[Callable[[], None]] = []
@@ -98,6 +110,11 @@ class RecordedSession:
         while self._pos < len(self.events):
             e = self.events[self._pos]
             self._tree.handle(e)
+            if self._latent is not None:
+                if isinstance(e, EpisodeStarted):
+                    self._latent.reset()
+                elif isinstance(e, RealFrame) and e.camera == "wrist" and e.rgb is not None:
+                    self._latent.anchor_on(e.rgb, e.c2w)
             for s in self._sinks:
                 s.handle(e)
             self._pos += 1
@@ -133,6 +150,8 @@ class RecordedSession:
             for r in self._resetters:
                 r()
             self._tree = TreeRebuilder()
+            if self._latent is not None:
+                self._latent.reset()
             self._pos = 0
             if position > 0:
                 self._apply_until(lambda i: i + 1 >= position)
@@ -168,6 +187,14 @@ class RecordedSession:
         """A recording's settings are fixed."""
         del config, seed, episode
         self._reason = "a recording's settings are fixed; run `alp3d live` to change them"
+
+    def latent_model(self) -> Any:
+        """The learned world model as the agent had it at this point of the recording
+        (rebuilt from the recorded wrist frames), or None: another world model, or no real
+        wrist frame recorded yet."""
+        with self._lock:
+            wm = self._latent
+            return wm if wm is not None and wm.anchored else None
 
     def snapshot(self) -> tuple[int, TreeSnapshot | None]:
         """(serial, the tree after the events applied so far)."""
