@@ -116,6 +116,16 @@ def _episode_sims_per_s(sinks: list[EventSink], seed: int = 0, episode: int = 0)
     return sims / wall
 
 
+class _FramesOnly:
+    """A sink that asks for real camera frames and keeps nothing."""
+
+    wants_frames = True
+    wants_imagined_frames = False
+
+    def handle(self, event: Any) -> None:
+        """Drop the event."""
+
+
 def _recording_costs(quick: bool) -> dict[str, Any]:
     """What recording an episode to .rrd costs: planning time and wall time with the rerun
     sink over those of the same episode without it, and bytes written; with the geometric
@@ -129,9 +139,12 @@ def _recording_costs(quick: bool) -> dict[str, Any]:
 
     from alp3d_viz.record.rerun_sink import RerunSink
 
-    runs = {"geometric": (2, 1) if quick else (5, 2), "mujoco": (1, 1) if quick else (2, 1)}
+    runs = {"geometric": (2, 1) if quick else (5, 3), "mujoco": (1, 1) if quick else (2, 1)}
+    # The last case is no recorder at all, only a sink that asks for the real frames: what
+    # rendering them (RGB, visual meshes, just before a planning cycle) costs the planner.
     cases = {"": ("geometric", True, 0), "_no_frames": ("geometric", False, 0),
-             "_imagined": ("mujoco", True, 1), "_mujoco_no_imagined": ("mujoco", True, 0)}
+             "_imagined": ("mujoco", True, 1), "_mujoco_no_imagined": ("mujoco", True, 0),
+             "_frames_only": ("geometric", True, -1)}
     out: dict[str, Any] = {}
     for suffix, (wm, frames, imagined_every) in cases.items():
         episodes, repeats = runs[wm]
@@ -140,6 +153,11 @@ def _recording_costs(quick: bool) -> dict[str, Any]:
         for e in range(episodes):
             for _ in range(repeats):
                 b = _episode_cost([], 0, e, wm)
+                if imagined_every < 0:
+                    r = _episode_cost([_FramesOnly()], 0, e, wm)
+                    base += b[:2]
+                    recorded += r[:2]
+                    continue
                 with tempfile.TemporaryDirectory() as d:
                     path = Path(d) / "b.rrd"
                     rec = rr.RecordingStream("alp3d-bench")
@@ -154,7 +172,8 @@ def _recording_costs(quick: bool) -> dict[str, Any]:
                 recorded += r[:2]
         out[f"record_planning_slowdown{suffix}"] = recorded[0] / base[0]
         out[f"record_episode_slowdown{suffix}"] = recorded[1] / base[1]
-        out[f"rrd_bytes_per_episode{suffix}"] = _stats(sizes)[0]
+        if sizes:
+            out[f"rrd_bytes_per_episode{suffix}"] = _stats(sizes)[0]
         out[f"episode_planning_s{'' if wm == 'geometric' else '_mujoco'}"] = (
             base[0] / (episodes * repeats))
     return out
@@ -171,25 +190,24 @@ def _viser_ratio(quick: bool) -> tuple[float | None, dict[str, Any]]:
     seconds = 8.0 if quick else 20.0
     cfg = AgentConfig(mcts=MCTSConfig(budget_sims=64))
 
-    def measure(session: Any) -> tuple[float, float]:
-        """(simulations per second of planning time, per second of wall time)."""
+    def measure(session: Any, duration: float) -> tuple[int, float, float]:
+        """(simulations, planning seconds, wall seconds) playing at full speed."""
         session.set_speed(0.0)
         session.wait_for(lambda s: s.last_point != "none", 30)
         st = session.status()
         s0, p0, t0 = st.total_simulations, st.planning_seconds, time.perf_counter()
         session.play()
-        time.sleep(seconds)
+        time.sleep(duration)
         session.pause()
         session.wait_for(lambda s: not s.playing, 10)
         st = session.status()
-        sims = st.total_simulations - s0
-        planning = st.planning_seconds - p0
-        return sims / planning if planning > 0 else 0.0, sims / (time.perf_counter() - t0)
+        return st.total_simulations - s0, st.planning_seconds - p0, time.perf_counter() - t0
 
+    # Headless before and after the live run (half the time each), so that a drift in the
+    # machine's speed over the measurement cancels out of the ratio.
     headless = PlannerSession(cfg)
     headless.restart()
-    base, base_wall = measure(headless)
-    headless.close()
+    before = measure(headless, seconds / 2)
     import socket
 
     with socket.socket() as s:
@@ -203,10 +221,15 @@ def _viser_ratio(quick: bool) -> tuple[float | None, dict[str, Any]]:
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and not info.get("loaded") and not info.get("error"):
         time.sleep(0.2)
-    live, live_wall = measure(app.session)
+    sims, planning, wall = measure(app.session, seconds)
+    live, live_wall = sims / planning if planning > 0 else 0.0, sims / wall
     stop.set()
     browser.join(timeout=30)
     app.close()
+    after = measure(headless, seconds / 2)
+    headless.close()
+    base = (before[0] + after[0]) / max(before[1] + after[1], 1e-9)
+    base_wall = (before[0] + after[0]) / (before[2] + after[2])
     info.update(planning_sims_per_s_headless=base, planning_sims_per_s_live=live,
                 wall_sims_per_s_headless=base_wall, wall_sims_per_s_live=live_wall,
                 wall_ratio=live_wall / base_wall if base_wall else None)
@@ -412,7 +435,8 @@ def table(r: dict[str, Any]) -> str:
         ("recording to .rrd: planning time per episode", f(r.get("record_planning_slowdown"))
          + "x", "—", "", f"without real frames {f(r.get('record_planning_slowdown_no_frames'))}x;"
          f" MuJoCo WM with imagined frames {f(r.get('record_planning_slowdown_imagined'))}x, "
-         f"without {f(r.get('record_planning_slowdown_mujoco_no_imagined'))}x"),
+         f"without {f(r.get('record_planning_slowdown_mujoco_no_imagined'))}x; no recorder, "
+         f"only rendering the real frames: {f(r.get('record_planning_slowdown_frames_only'))}x"),
         ("recording to .rrd: whole episode wall time", f(r.get("record_episode_slowdown"))
          + "x", "—", "", f"without real frames {f(r.get('record_episode_slowdown_no_frames'))}x;"
          f" MuJoCo WM with imagined frames {f(r.get('record_episode_slowdown_imagined'))}x"),
