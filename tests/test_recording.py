@@ -178,6 +178,23 @@ def test_interrupted_recording_keeps_complete_steps(tmp_path: Path) -> None:
     assert opened.returncode == 0, opened.stderr[-500:]
 
 
+def test_events_of_another_alp3d_version_are_refused_by_name(tmp_path: Path) -> None:
+    import rerun as rr
+
+    from alp3d_viz.record.rerun_sink import EVENTS_ENTITY
+
+    out = tmp_path / "old.rrd"
+    rec = rr.RecordingStream("alp3d", recording_id="old")
+    rec.save(str(out))
+    old = 'j:{"kind":"backup","cycle":1,"simulation":1,"path":[0],"value":0.5,"visits":[1]}'
+    rec.send_columns(EVENTS_ENTITY, indexes=[rr.TimeColumn("event", sequence=[0])],
+                     columns=rr.AnyValues.columns(json=[old]))
+    rec.flush()
+    rec.disconnect()
+    with pytest.raises(RecordingError, match=r"'backup'.*another alp3d version"):
+        read_events(out)
+
+
 def test_missing_file_is_reported() -> None:
     with pytest.raises(RecordingError, match="no such file"):
         read_events("/nonexistent/x.rrd")

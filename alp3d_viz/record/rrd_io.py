@@ -62,5 +62,12 @@ def read_events(path: str | Path) -> list[Event]:
     rows.sort()
     try:
         return [decode_event(v) for _, v in rows]
-    except (ValueError, KeyError, TypeError, zlib.error) as exc:
+    except ValueError as exc:
+        if "unknown event kind" in str(exc):
+            kind = str(exc).split(";")[0].removeprefix("unknown event kind ")
+            raise RecordingError(
+                f"{p} holds events of a kind this alp3d does not know ({kind}): it was made by "
+                "another alp3d version; record it again with `alp3d record`") from None
+        raise RecordingError(f"{p}: an event could not be decoded ({exc})") from None
+    except (KeyError, TypeError, zlib.error) as exc:
         raise RecordingError(f"{p}: an event could not be decoded ({exc})") from None
