@@ -320,7 +320,7 @@ def positional_constructor(cls: type[E]) -> Callable[..., E]:
     """A constructor of the event class ``cls`` that takes its fields positionally, in
     declaration order, and builds the same frozen event as ``cls(**fields)``.
 
-    It exists for the events the planner sends once per simulation or per node: a frozen
+    It exists for the events the planner sends once per node: a frozen
     dataclass's keyword ``__init__`` sets each field through ``object.__setattr__`` and costs
     about 2.5x more, which a sink attached to the planner would otherwise pay millions of times.
     Like the dataclass machinery itself, the constructor is generated as source, so that it is

@@ -140,34 +140,36 @@ def _recording_costs(quick: bool) -> dict[str, Any]:
     from alp3d_viz.record.rerun_sink import RerunSink
 
     runs = {"geometric": (2, 1) if quick else (5, 3), "mujoco": (1, 1) if quick else (2, 1)}
-    # The last case is no recorder at all, only a sink that asks for the real frames: what
-    # rendering them (RGB, visual meshes, just before a planning cycle) costs the planner.
-    cases = {"": ("geometric", True, 0), "_no_frames": ("geometric", False, 0),
-             "_imagined": ("mujoco", True, 1), "_mujoco_no_imagined": ("mujoco", True, 0),
-             "_frames_only": ("geometric", True, -1)}
+    # Rerun sink options per case; None is no recorder at all, only a sink that asks for the
+    # real frames: what rendering them (RGB, visual meshes, just before a planning cycle)
+    # costs the planner.
+    cases: dict[str, tuple[str, dict[str, Any] | None]] = {
+        "": ("geometric", {"frames": True, "imagined_every": 0}),
+        "_no_frames": ("geometric", {"frames": False, "imagined_every": 0}),
+        "_imagined": ("mujoco", {"frames": True, "imagined_every": 1}),
+        "_mujoco_no_imagined": ("mujoco", {"frames": True, "imagined_every": 0}),
+        "_frames_only": ("geometric", None)}
     out: dict[str, Any] = {}
-    for suffix, (wm, frames, imagined_every) in cases.items():
+    for suffix, (wm, options) in cases.items():
         episodes, repeats = runs[wm]
         base, recorded = np.zeros(2), np.zeros(2)  # planning s, wall s
         sizes: list[float] = []
         for e in range(episodes):
             for _ in range(repeats):
                 b = _episode_cost([], 0, e, wm)
-                if imagined_every < 0:
-                    r = _episode_cost([_FramesOnly()], 0, e, wm)
-                    base += b[:2]
-                    recorded += r[:2]
-                    continue
                 with tempfile.TemporaryDirectory() as d:
                     path = Path(d) / "b.rrd"
-                    rec = rr.RecordingStream("alp3d-bench")
-                    rec.set_log_time_enabled(False)
-                    rec.save(str(path))
-                    r = _episode_cost([RerunSink(rec, frames=frames,
-                                                 imagined_every=imagined_every)], 0, e, wm)
-                    sizes.append(path.stat().st_size)
+                    sink: EventSink = _FramesOnly()
+                    if options is not None:
+                        rec = rr.RecordingStream("alp3d-bench")
+                        rec.set_log_time_enabled(False)
+                        rec.save(str(path))
+                        sink = RerunSink(rec, **options)
+                    r = _episode_cost([sink], 0, e, wm)
+                    if options is not None:
+                        sizes.append(path.stat().st_size)
                 if r[2] != b[2]:
-                    raise RuntimeError("recording changed what the planner did")
+                    raise RuntimeError("a sink changed what the planner did")
                 base += b[:2]
                 recorded += r[:2]
         out[f"record_planning_slowdown{suffix}"] = recorded[0] / base[0]

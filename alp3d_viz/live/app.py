@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 
 from alp3d_core.config import SCORERS, VARIANTS, WORLD_MODELS, AgentConfig, config_from_dict
 from alp3d_core.errors import Alp3dError
-from alp3d_core.geometry import mat_to_quat
+from alp3d_core.geometry import mat_to_quat, so3_angle_deg
 from alp3d_core.scene import TARGET_RGBA, E3Scene, build_scene
 from alp3d_core.tree import TreeSnapshot
 from alp3d_core.world_models import MuJoCoWorldModel
@@ -361,8 +361,7 @@ class LiveApp:
             return lines
         real, cos = found
         offset = float(np.linalg.norm(real.c2w[:3, 3] - c2w[:3, 3]))
-        turn = float(np.degrees(np.arccos(np.clip(
-            (np.trace(real.c2w[:3, :3].T @ c2w[:3, :3]) - 1.0) / 2.0, -1.0, 1.0))))
+        turn = so3_angle_deg(real.c2w[:3, :3], c2w[:3, :3])
         lines += [f"| nearest real frame | observation {real.observation}, cosine {cos:.4f} |",
                   f"| its camera from this node's | {offset * 100:.1f} cm, {turn:.1f}° |"]
         self.nearest_img.image = real.rgb
