@@ -12,7 +12,7 @@ $(STAMP): pyproject.toml scripts/system-deps.sh
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --disable-pip-version-check --upgrade pip
 	$(BIN)/pip install --quiet --disable-pip-version-check -e '.[viz,dev,latent]'
-	$(BIN)/python -c "from alp3d_core.assets import panda_dir; print('Panda model:', panda_dir())"
+	$(BIN)/python -c "from alp3d_core.robot.assets import panda_dir; print('Panda model:', panda_dir())"
 	touch $(STAMP)
 
 setup: $(STAMP)
@@ -21,7 +21,7 @@ run: $(STAMP)
 	$(BIN)/alp3d live
 
 test: $(STAMP)
-	$(BIN)/ruff check alp3d_core alp3d_viz tests
+	$(BIN)/ruff check alp3d_cli alp3d_core alp3d_viz tests
 	$(BIN)/mypy
 	./scripts/run-tests.sh $(BIN)/python
 

@@ -1,6 +1,10 @@
 """alp3d_core: 3D-Anchored Lookahead Planning for a MuJoCo Franka Panda.
 
-The core imports no visualisation library; ``alp3d_viz`` builds on it, never the reverse.
+Layers, each importing only those below it: ``config``, ``errors``, ``frames``, ``geometry``
+and ``events`` (the vocabulary); ``robot`` (model, scene, simulator, rendering, kinematic
+bridge); ``perception``, ``world_models`` and ``scorers``; ``planning`` (tree, selection,
+MCTS, agents; no E3); ``e3`` (the benchmark); ``training``. The core imports no
+visualisation library; ``alp3d_viz`` builds on it, never the reverse.
 """
 
 import os as _os
@@ -10,19 +14,30 @@ import os as _os
 if "MUJOCO_GL" not in _os.environ and not _os.environ.get("DISPLAY"):
     _os.environ["MUJOCO_GL"] = "egl"
 
-from alp3d_core.agents import oracle_calls_per_action
-from alp3d_core.bridge import KinematicBridge
 from alp3d_core.config import AgentConfig, MCTSConfig, SamplerConfig, SceneConfig
-from alp3d_core.episode import STEPS, EpisodeResult, EpisodeRunner, StepResult, run_episode
+from alp3d_core.e3 import (
+    PRESETS,
+    STEPS,
+    EpisodeResult,
+    EpisodeRunner,
+    StepResult,
+    preset,
+    run_episode,
+    sample_targets,
+)
 from alp3d_core.errors import Alp3dError, AssetError, ConfigError, ConformanceError
-from alp3d_core.events import Event, EventSink, ListSink, event_from_dict, stream_hash
+from alp3d_core.events import BaseSink, Event, EventSink, ListSink, event_from_dict, stream_hash
 from alp3d_core.frames import Frame
-from alp3d_core.mcts import Decision, MCTSPlanner
-from alp3d_core.presets import PRESETS, preset
-from alp3d_core.scene import E3Scene, build_scene
-from alp3d_core.scorers import ExactScorer, Goal, HybridScorer, Scorer, SemanticScorer
-from alp3d_core.simulator import Simulator
-from alp3d_core.targets import sample_targets
+from alp3d_core.planning import Decision, MCTSPlanner, Rule, oracle_calls_per_action
+from alp3d_core.robot import E3Scene, KinematicBridge, Simulator, build_scene
+from alp3d_core.scorers import (
+    ExactScorer,
+    Goal,
+    HybridScorer,
+    Scorer,
+    SemanticScorer,
+    check_scorer,
+)
 from alp3d_core.world_models import (
     GeometricOracle,
     MuJoCoWorldModel,
@@ -36,6 +51,7 @@ __all__ = [
     "AgentConfig",
     "Alp3dError",
     "AssetError",
+    "BaseSink",
     "ConfigError",
     "ConformanceError",
     "Decision",
@@ -54,6 +70,7 @@ __all__ = [
     "MCTSConfig",
     "MCTSPlanner",
     "MuJoCoWorldModel",
+    "Rule",
     "SamplerConfig",
     "SceneConfig",
     "Scorer",
@@ -62,6 +79,7 @@ __all__ = [
     "StepResult",
     "WorldModel",
     "build_scene",
+    "check_scorer",
     "check_world_model",
     "event_from_dict",
     "oracle_calls_per_action",

@@ -15,7 +15,7 @@ UNVISITED = (150, 150, 150)
 
 @functools.lru_cache(maxsize=1)
 def _viridis() -> NDArray[np.uint8]:
-    from matplotlib import colormaps
+    from matplotlib import colormaps  # noqa: PLC0415 - ~0.3 s to import, used once, cached
 
     return (colormaps["viridis"](np.linspace(0.0, 1.0, 256))[:, :3] * 255).astype(np.uint8)
 

@@ -10,6 +10,7 @@ import tempfile
 from collections.abc import Iterator
 
 import pytest
+from playwright.sync_api import sync_playwright
 
 CHROMIUM = os.environ.get("ALP3D_CHROMIUM", "/usr/bin/chromium")
 FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
@@ -28,7 +29,6 @@ def browser_context() -> Iterator[object]:
     """A fresh persistent chromium context (its own user-data dir)."""
     if not os.path.exists(CHROMIUM):
         pytest.fail(f"{CHROMIUM} is missing: run scripts/system-deps.sh (Debian's chromium)")
-    from playwright.sync_api import sync_playwright
 
     profile = tempfile.mkdtemp(prefix="alp3d-chromium-")
     try:

@@ -9,9 +9,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np
 import pytest
 
-from alp3d_core.bridge import KinematicBridge
-from alp3d_core.scene import E3Scene, build_scene
-from alp3d_core.targets import EpisodeTargets, sample_targets
+from alp3d_core.e3.targets import EpisodeTargets, sample_targets
+from alp3d_core.robot.bridge import KinematicBridge
+from alp3d_core.robot.scene import E3Scene, build_scene
 
 
 @pytest.fixture(scope="session")

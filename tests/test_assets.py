@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from alp3d_core import assets
 from alp3d_core.errors import AssetError
+from alp3d_core.robot import assets
 
 
 def test_model_resolves_without_network(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:

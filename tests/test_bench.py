@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from alp3d_core.cli import main
+from alp3d_cli.main import main
 
 pytestmark = pytest.mark.browser  # it connects a headless browser to the live debugger
 

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from alp3d_core.bridge import KinematicBridge
+from alp3d_core.e3.targets import EpisodeTargets
 from alp3d_core.geometry import so3_angle_deg
-from alp3d_core.scene import E3Scene
-from alp3d_core.simulator import Simulator
-from alp3d_core.targets import EpisodeTargets
+from alp3d_core.robot.bridge import KinematicBridge
+from alp3d_core.robot.scene import E3Scene
+from alp3d_core.robot.simulator import Simulator
 
 
 def test_fk_matches_mujoco_camera_pose(scene: E3Scene, bridge: KinematicBridge,

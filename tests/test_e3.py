@@ -8,10 +8,10 @@ from pathlib import Path
 
 import pytest
 
-from alp3d_core.cli import main
+from alp3d_cli.main import main
 from alp3d_core.config import AgentConfig, MCTSConfig
-from alp3d_core.e3 import run_e3, variant_configs
-from alp3d_core.stats import mean_std, welch_p
+from alp3d_core.e3.benchmark import run_e3, variant_configs
+from alp3d_core.e3.stats import mean_std, welch_p
 
 BASE = AgentConfig(mcts=MCTSConfig(budget_sims=16))
 

@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-import alp3d_core.mcts as mcts_module
+import alp3d_core.planning.mcts as mcts_module
 from alp3d_core import AgentConfig, ListSink, MCTSConfig, event_from_dict, run_episode, stream_hash
 from alp3d_core.events import (
     EVENT_TYPES,

@@ -7,23 +7,30 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import rerun as rr
 
-pytest.importorskip("torch")
-
-from alp3d_core import Alp3dError, build_scene, check_world_model
-from alp3d_core.bridge import KinematicBridge
+from alp3d_core import STEPS, AgentConfig, Alp3dError, MCTSConfig, build_scene, check_world_model
+from alp3d_core.e3.episode import EpisodeRunner
+from alp3d_core.events import AnchorUpdated, BaseSink
 from alp3d_core.frames import Frame
-from alp3d_core.latent import (
+from alp3d_core.robot.bridge import KinematicBridge
+from alp3d_core.scorers import Goal, LatentScorer
+from alp3d_core.training.latent import train_latent
+from alp3d_core.world_models.latent import (
     CHECKPOINT,
     LatentConfig,
-    LatentScorer,
     LatentWorldModel,
     blend,
     load_checkpoint,
     load_latent_world_model,
-    train_latent,
 )
-from alp3d_core.scorers import Goal
+from alp3d_viz.live.app import LiveApp
+from alp3d_viz.record.rerun_sink import RerunSink
+from alp3d_viz.record.rrd_io import read_events
+from alp3d_viz.session import RecordedSession
+from tests.browser import free_port
+
+torch = pytest.importorskip("torch")
 
 TINY = LatentConfig(steps=100, batch=32, scenes=4, poses_per_scene=12)
 
@@ -45,8 +52,6 @@ def test_checkpoint_round_trips(trained) -> None:
     path, result = trained
     enc, _, cfg, header = load_checkpoint(path)
     assert cfg == TINY and header["format"] == "alp3d-latent-1"
-    import torch
-
     for a, b in zip(enc.state_dict().values(), result["encoder"].state_dict().values()):
         assert torch.equal(a, b)
 
@@ -124,7 +129,7 @@ def test_real_frames_are_kept_for_the_nearest_frame_lookup(trained) -> None:
     assert LatentScorer(wm).score_batch(frames, goal) == sims.tolist()
 
 
-class _AnchorProbe:
+class _AnchorProbe(BaseSink):
     """The agent's latent reference after every physical action (the ground truth)."""
 
     wants_frames = False
@@ -134,22 +139,13 @@ class _AnchorProbe:
         self.z_refs: list[np.ndarray] = []
 
     def handle(self, event: object) -> None:
-        from alp3d_core.events import AnchorUpdated
 
         if isinstance(event, AnchorUpdated) and self.runner is not None:
             self.z_refs.append(self.runner.world_model.z_ref.copy())
 
 
 def test_inspector_reads_the_latent_space_live_and_recorded(tmp_path: Path) -> None:
-    import rerun as rr
 
-    from alp3d_core import STEPS, AgentConfig, MCTSConfig
-    from alp3d_core.episode import EpisodeRunner
-    from alp3d_viz.live.app import LiveApp
-    from alp3d_viz.record.recorded import RecordedSession
-    from alp3d_viz.record.rerun_sink import RerunSink
-    from alp3d_viz.record.rrd_io import read_events
-    from tests.browser import free_port
 
     cfg = AgentConfig(world_model="latent", scorer="latent", actions_per_step=3,
                       mcts=MCTSConfig(budget_sims=16))
@@ -184,7 +180,7 @@ def test_inspector_reads_the_latent_space_live_and_recorded(tmp_path: Path) -> N
         _, snap = app.session.snapshot()
         node = int(snap.children(snap.root)[0])
         app.select_node(node)
-        text = app.inspect_md.content
+        text = app.inspect_tab.text.content
         assert "similarity to the goal" in text and "nearest real frame" in text, text
         wm = app.session.latent_model()
         z = wm.predict(snap.c2w[node][None])[0]
@@ -196,6 +192,7 @@ def test_inspector_reads_the_latent_space_live_and_recorded(tmp_path: Path) -> N
                                  ep.planning_goal)[0]
         assert sim == pytest.approx(float(snap.score[node]), abs=1e-6)
         assert f"| similarity to the goal | {sim:.4f} |" in text
-        assert app.nearest_img.visible and app.nearest_img.image.shape == real.rgb.shape
+        nearest = app.inspect_tab.nearest
+        assert nearest.visible and nearest.image.shape == real.rgb.shape
     finally:
         app.close()

@@ -54,8 +54,8 @@ def test_step_button_advances_planner_and_draws_tree(app: LiveApp) -> None:
         # Selecting a node (the path a click on the tree takes) fills the inspector.
         node = int(snap.children(snap.root)[0])
         app.select_node(node)
-        assert f"**node {node}**" in app.inspect_md.content
-        assert "visits" in app.inspect_md.content and "c2w" in app.inspect_md.content
+        assert f"**node {node}**" in app.inspect_tab.text.content
+        assert "visits" in app.inspect_tab.text.content and "c2w" in app.inspect_tab.text.content
         page.get_by_text("Inspect", exact=True).click()
         page.get_by_text(f"node {node}").first.wait_for(timeout=20_000)
         page.screenshot(path=str(ARTIFACTS / "live_inspect.png"))

@@ -8,18 +8,24 @@ import math
 import numpy as np
 import pytest
 
-from alp3d_core.bridge import KinematicBridge
 from alp3d_core.config import MCTSConfig, SamplerConfig
 from alp3d_core.events import Backups, Emitter, ListSink, NodeExpanded
 from alp3d_core.frames import Frame
-from alp3d_core.mcts import MCTSPlanner
-from alp3d_core.samplers import make_sampler
-from alp3d_core.scene import E3Scene
+from alp3d_core.planning.mcts import MCTSPlanner
+from alp3d_core.planning.samplers import make_sampler
+from alp3d_core.planning.selection import RootTable, root_table
+from alp3d_core.robot.bridge import KinematicBridge
+from alp3d_core.robot.scene import E3Scene
 from alp3d_core.scorers import ExactScorer, Goal
 from alp3d_core.world_models import GeometricOracle
 
 GOAL = Goal(position=np.array([0.45, 0.2, 0.3]), label="A")
 
+
+
+def _root_table(p: MCTSPlanner) -> RootTable:
+    return root_table(p.tree, c=p.config.exploration_c, max_backup=p.config.f3_max_backup,
+                      zero_eps=p.config.zero_action_eps)
 
 def _planner(scene: E3Scene, bridge: KinematicBridge, *, sampler: object | None = None,
              scorer: object | None = None, seed: int = 0, emitter: Emitter | None = None,
@@ -129,7 +135,7 @@ F4_WORLD = YawWorld(children={0.0: [0.1, 0.2, 0.3, 0.4]},
 def _best_share(scene: E3Scene, bridge: KinematicBridge, f4: bool) -> float:
     p = _yaw_planner(scene, bridge, F4_WORLD, depth=1, f4_small_c=f4, budget_sims=200)
     p.search()
-    _, _, visits, _, _ = p.root_table()
+    visits = _root_table(p).visits
     return visits[3] / sum(visits)
 
 
@@ -231,7 +237,8 @@ def test_golden_seeded_search(scene: E3Scene, bridge: KinematicBridge) -> None:
     p.reset(scene.home_q)
     p.set_goal(GOAL)
     d = p.search()
-    kids, qs, visits, _, _ = p.root_table()
+    table = _root_table(p)
+    kids, qs, visits = table.children, table.q, table.visits
     got = {"nodes": len(p.tree), "root_visits": p.tree.visits[p.tree.root],
            "child_visits": visits, "child_q": [round(q, 6) for q in qs],
            "chosen": kids.index(d.child)}

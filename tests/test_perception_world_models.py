@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 from alp3d_core import ConformanceError, Frame
-from alp3d_core.bridge import KinematicBridge
+from alp3d_core.e3.targets import EpisodeTargets
 from alp3d_core.frames import SEG_LABELS
-from alp3d_core.perception import perceive
-from alp3d_core.scene import E3Scene
-from alp3d_core.simulator import Simulator
-from alp3d_core.targets import EpisodeTargets
+from alp3d_core.perception.detect import perceive
+from alp3d_core.robot.bridge import KinematicBridge
+from alp3d_core.robot.scene import E3Scene
+from alp3d_core.robot.simulator import Simulator
 from alp3d_core.world_models import GeometricOracle, MuJoCoWorldModel, check_world_model
 
 

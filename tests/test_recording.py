@@ -9,7 +9,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import rerun as rr
+from rerun.chunk import RrdReader
 
+from alp3d_cli.main import main
 from alp3d_core import (
     STEPS,
     AgentConfig,
@@ -19,17 +22,24 @@ from alp3d_core import (
     run_episode,
     stream_hash,
 )
-from alp3d_core.cli import main
-from alp3d_core.episode import EpisodeRunner
-from alp3d_core.events import AnchorUpdated, NodeExpanded, PlanningEnded, StepEnded
-from alp3d_viz.record.commands import record_episodes
-from alp3d_viz.record.recorded import RecordedSession
+from alp3d_core.e3.episode import EpisodeRunner
+from alp3d_core.events import (
+    AnchorUpdated,
+    BaseSink,
+    ListSink,
+    NodeExpanded,
+    PlanningEnded,
+    StepEnded,
+)
+from alp3d_viz.record.recorder import record_episodes
+from alp3d_viz.record.rerun_sink import EVENTS_ENTITY, RerunSink
 from alp3d_viz.record.rrd_io import RecordingError, read_events
+from alp3d_viz.session import RecordedSession
 
 CFG = AgentConfig(mcts=MCTSConfig(budget_sims=24))
 
 
-class _Probe:
+class _Probe(BaseSink):
     """Keeps the live planner's snapshot at every planning cycle (the ground truth)."""
 
     wants_frames = False
@@ -40,7 +50,7 @@ class _Probe:
 
     def handle(self, event: object) -> None:
         if isinstance(event, PlanningEnded) and self.runner is not None:
-            self.snaps.append(self.runner.agent.planner.snapshot())  # type: ignore[attr-defined]
+            self.snaps.append(self.runner.tree_snapshot())
 
 
 @pytest.fixture(scope="module")
@@ -51,7 +61,6 @@ def recording(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[obje
 
 
 def _scalars(path: Path, entity: str) -> list[float]:
-    from rerun.chunk import RrdReader
 
     rows: list[tuple[int, float]] = []  # chunks need not come in time order
     for chunk in RrdReader(path).stream().filter(content=entity).to_chunks():
@@ -64,7 +73,6 @@ def _scalars(path: Path, entity: str) -> list[float]:
 
 def test_events_rebuilt_from_file_equal_the_originals(recording) -> None:
     _, _, events = recording
-    from alp3d_core.events import ListSink
 
     sink = ListSink()  # a fresh run of the same config and seed: the same stream
     run_episode(CFG, 0, 1, sinks=[sink])
@@ -74,7 +82,6 @@ def test_events_rebuilt_from_file_equal_the_originals(recording) -> None:
 
 def test_tree_success_and_robot_pose_in_file(recording) -> None:
     path, results, events = recording
-    from rerun.chunk import RrdReader
 
     n_expanded = sum(isinstance(e, NodeExpanded) for e in events)
     labels = set()
@@ -107,9 +114,7 @@ def test_tree_success_and_robot_pose_in_file(recording) -> None:
 
 def test_inspect_shows_the_live_tree_statistics(tmp_path: Path) -> None:
     probe = _Probe()
-    import rerun as rr
 
-    from alp3d_viz.record.rerun_sink import RerunSink
 
     out = tmp_path / "probe.rrd"
     rec = rr.RecordingStream("alp3d", recording_id="probe")
@@ -157,9 +162,7 @@ def test_bad_files_give_one_line_errors(recording, tmp_path: Path, kind: str, co
 
 
 def test_interrupted_recording_keeps_complete_steps(tmp_path: Path) -> None:
-    import rerun as rr
 
-    from alp3d_viz.record.rerun_sink import RerunSink
 
     out = tmp_path / "crash.rrd"
     rec = rr.RecordingStream("alp3d", recording_id="crash")
@@ -179,9 +182,7 @@ def test_interrupted_recording_keeps_complete_steps(tmp_path: Path) -> None:
 
 
 def test_events_of_another_alp3d_version_are_refused_by_name(tmp_path: Path) -> None:
-    import rerun as rr
 
-    from alp3d_viz.record.rerun_sink import EVENTS_ENTITY
 
     out = tmp_path / "old.rrd"
     rec = rr.RecordingStream("alp3d", recording_id="old")

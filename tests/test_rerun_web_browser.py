@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from alp3d_viz.record.commands import web_viewer_url
+from alp3d_viz.record.recorder import web_viewer_url
 from tests.browser import browser_context, free_port
 
 pytestmark = pytest.mark.browser

@@ -6,9 +6,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from alp3d_core.bridge import KinematicBridge
-from alp3d_core.scene import LABELS, E3Scene
-from alp3d_core.targets import sample_targets
+from alp3d_core.e3.targets import sample_targets
+from alp3d_core.robot.bridge import KinematicBridge
+from alp3d_core.robot.scene import LABELS, E3Scene
 
 
 def test_scene_compiles_and_steps_without_warnings(scene: E3Scene) -> None:

@@ -1,21 +1,34 @@
-"""World models behind one Protocol, ``render(c2w) -> Frame``."""
+"""World models behind one Protocol, ``render(c2w) -> Frame``: the geometric oracle, the
+MuJoCo-rendered model, and (in ``latent/``) the learned latent model."""
 
 from alp3d_core.world_models.base import (
+    BatchRendering,
     Belief,
+    Closable,
+    Observing,
     WorldModel,
+    batch_renderer,
     check_world_model,
+    close_world_model,
     observe,
     render_batch,
+    wants_real_rgb,
 )
 from alp3d_core.world_models.geometric import GeometricOracle
 from alp3d_core.world_models.mujoco_render import MuJoCoWorldModel
 
 __all__ = [
+    "BatchRendering",
     "Belief",
+    "Closable",
     "GeometricOracle",
     "MuJoCoWorldModel",
+    "Observing",
     "WorldModel",
+    "batch_renderer",
     "check_world_model",
+    "close_world_model",
     "observe",
     "render_batch",
+    "wants_real_rgb",
 ]

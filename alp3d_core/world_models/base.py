@@ -1,17 +1,21 @@
 """The world-model interface: ``render(c2w) -> Frame``, and a conformance check for it.
 
 The paper's architectural promise (§5): any world model implementing ``render(c2w) -> frame``
-can be substituted without changing the planning engine. A world model may also offer
+can be substituted without changing the planning engine. Optional capabilities are declared
+here as Protocols, each checked once where a world model is taken into use:
 
-* ``render_batch(c2ws)`` for (N, 4, 4) poses at once (the planner uses it when present), and
-* ``observe(real_frames, belief)`` to absorb the real frames after each physical action and the
-  agent's current belief about the scene (target label -> estimated world position). World
-  models never see the simulator's ground truth.
+* :class:`BatchRendering`: ``render_batch(c2ws)`` for (N, 4, 4) poses at once;
+* :class:`Observing`: ``observe(real_frames, belief)`` absorbs the real frames after each
+  physical action and the agent's current belief about the scene (target label -> estimated
+  world position), and ``wants_real_rgb`` says whether it needs the real RGB pixels (a model
+  that re-anchors on them predicts anew after every action). World models never see the
+  simulator's ground truth;
+* :class:`Closable`: ``close()`` releases what the model holds (a renderer, a device).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -20,9 +24,22 @@ from numpy.typing import NDArray
 from alp3d_core.errors import ConformanceError
 from alp3d_core.frames import SEG_LABELS, Frame
 
-__all__ = ["Belief", "WorldModel", "check_world_model", "observe", "render_batch"]
+__all__ = [
+    "BatchRendering",
+    "Belief",
+    "Closable",
+    "Observing",
+    "WorldModel",
+    "batch_renderer",
+    "check_world_model",
+    "close_world_model",
+    "observe",
+    "render_batch",
+    "wants_real_rgb",
+]
 
 Belief = Mapping[str, NDArray[np.float64]]
+RenderBatch = Callable[[NDArray[np.float64]], list[Frame]]
 
 
 @runtime_checkable
@@ -34,19 +51,69 @@ class WorldModel(Protocol):
         ...
 
 
+@runtime_checkable
+class BatchRendering(Protocol):
+    """A world model that renders many poses in one call."""
+
+    def render_batch(self, c2ws: NDArray[np.float64]) -> list[Frame]:
+        """Frames for (N, 4, 4) poses, in order."""
+        ...
+
+
+@runtime_checkable
+class Observing(Protocol):
+    """A world model that learns from the real frames after every physical action."""
+
+    wants_real_rgb: bool  # it needs the real RGB pixels, and predicts anew after each action
+
+    def observe(self, real_frames: Mapping[str, Frame], belief: Belief) -> None:
+        """Absorb the real frames (camera name -> Frame) and the agent's belief."""
+        ...
+
+
+@runtime_checkable
+class Closable(Protocol):
+    """A world model that holds something to release at the end of an episode."""
+
+    def close(self) -> None:
+        """Release it."""
+        ...
+
+
+def batch_renderer(world_model: WorldModel) -> RenderBatch:
+    """The function that renders (N, 4, 4) poses with ``world_model``: its own
+    ``render_batch`` when it has one, else ``render`` pose by pose. Resolve it once and keep
+    it; the planner calls it at every expansion."""
+    if isinstance(world_model, BatchRendering):
+        return world_model.render_batch
+
+    def one_by_one(c2ws: NDArray[np.float64]) -> list[Frame]:
+        return [world_model.render(c) for c in c2ws]
+
+    return one_by_one
+
+
 def render_batch(world_model: WorldModel, c2ws: NDArray[np.float64]) -> list[Frame]:
-    """Frames for (N, 4, 4) poses, through ``render_batch`` when the model has one."""
-    batch = getattr(world_model, "render_batch", None)
-    if batch is not None:
-        return list(batch(c2ws))
-    return [world_model.render(c) for c in c2ws]
+    """Frames for (N, 4, 4) poses (see :func:`batch_renderer`)."""
+    return list(batch_renderer(world_model)(c2ws))
+
+
+def wants_real_rgb(world_model: WorldModel) -> bool:
+    """Whether the world model needs the real RGB frames (an :class:`Observing` model that
+    says so)."""
+    return isinstance(world_model, Observing) and bool(world_model.wants_real_rgb)
 
 
 def observe(world_model: WorldModel, real_frames: Mapping[str, Frame], belief: Belief) -> None:
-    """Hand the real frames and the agent's belief to a world model that wants them."""
-    hook = getattr(world_model, "observe", None)
-    if hook is not None:
-        hook(real_frames, belief)
+    """Hand the real frames and the agent's belief to an :class:`Observing` world model."""
+    if isinstance(world_model, Observing):
+        world_model.observe(real_frames, belief)
+
+
+def close_world_model(world_model: WorldModel) -> None:
+    """Close a :class:`Closable` world model; nothing for others."""
+    if isinstance(world_model, Closable):
+        world_model.close()
 
 
 def _problems(frame: object, c2w: NDArray[np.float64]) -> list[str]:

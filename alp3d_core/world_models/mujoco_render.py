@@ -19,8 +19,8 @@ from numpy.typing import NDArray
 
 from alp3d_core.frames import Frame, intrinsics
 from alp3d_core.geometry import mat_to_quat
-from alp3d_core.render import renderer_for, scene_option
-from alp3d_core.scene import HIDDEN_GROUP, LABELS, E3Scene
+from alp3d_core.robot.render import renderer_for, scene_option
+from alp3d_core.robot.scene import HIDDEN_GROUP, LABELS, E3Scene
 
 __all__ = ["MuJoCoWorldModel"]
 
@@ -52,6 +52,8 @@ class MuJoCoWorldModel:
                 self.model.geom_group[gid] = 0
             else:
                 self.model.geom_group[gid] = HIDDEN_GROUP
+
+    wants_real_rgb = False  # explicit geometry: the belief keeps it anchored, not pixels
 
     def observe(self, real_frames: Mapping[str, Frame],
                 belief: Mapping[str, NDArray[np.float64]]) -> None:

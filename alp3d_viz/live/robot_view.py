@@ -13,7 +13,7 @@ import numpy as np
 import viser
 from numpy.typing import NDArray
 
-from alp3d_core.scene import HIDDEN_GROUP, E3Scene
+from alp3d_core.robot.scene import HIDDEN_GROUP, E3Scene
 
 __all__ = ["GhostRobot", "LiveRobot"]
 
@@ -22,7 +22,7 @@ class LiveRobot:
     """The robot at its measured configuration."""
 
     def __init__(self, server: viser.ViserServer, scene: E3Scene) -> None:
-        import mjviser
+        import mjviser  # noqa: PLC0415 - loads trimesh and more; only the live view needs it
 
         self.scene = scene
         self.model = scene.copy_model()

@@ -2,7 +2,7 @@
 
 Everything is batched: one instanced mesh per node class (new this cycle, kept from earlier
 cycles) and one line-segment set per edge-width tier, so a tree of 10,000 nodes is a handful of
-scene nodes. Reads :class:`~alp3d_core.tree.TreeSnapshot` copies only.
+scene nodes. Reads :class:`~alp3d_core.planning.tree.TreeSnapshot` copies only.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import trimesh
 import viser
 from numpy.typing import NDArray
 
-from alp3d_core.tree import TreeSnapshot
+from alp3d_core.planning.tree import TreeSnapshot
 from alp3d_viz.colors import GOLD, q_colors
 
 __all__ = ["TreeOptions", "TreeView", "pick_node", "principal_variation"]

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from alp3d_core.e3.protocol import targets_hidden_during
 from alp3d_core.events import (
     ActionChosen,
     AnchorUpdated,
@@ -94,6 +95,14 @@ class ViewState:
         RealFrame events depends on timing; nothing else in the stream does.)"""
         return time.monotonic() - self._last_frame_t >= self.frame_interval_s
 
+    @property
+    def wants_imagined_frames(self) -> bool:
+        """Imagined frames' pixels with the real ones: the inspector shows them per node."""
+        return self.wants_frames
+
+    def close(self) -> None:
+        """Nothing to flush: the view only keeps the latest facts."""
+
     def reset(self) -> None:
         """Forget everything (a recording is about to be replayed from its start)."""
         with self._lock:
@@ -150,8 +159,7 @@ class ViewState:
                 ep.last_planning = event
             elif isinstance(event, StepEnded):
                 ep.steps.append(event)
-                if event.step == 3:
-                    ep.occluded |= {"A", "B"}
+                ep.occluded |= set(targets_hidden_during(event.step + 1))
                 if not event.success:
                     fire = ("step_failed", f"step {event.step}, "
                             f"{event.final_distance_m * 100:.1f} cm from the goal")

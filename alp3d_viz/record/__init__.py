@@ -1,1 +1,2 @@
-"""Recordings: the rerun sink, reading .rrd files back, replay and inspect."""
+"""Recordings: the rerun sink, what it draws, how events are stored, reading ``.rrd`` files
+back, and recording episodes."""

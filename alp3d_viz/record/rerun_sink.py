@@ -21,21 +21,22 @@ rerun opens up to the last complete step.
 
 from __future__ import annotations
 
-import base64
 import json
 import math
-import zlib
+from collections.abc import Callable
+from typing import Any
 
 import mujoco
 import numpy as np
 import rerun as rr
-import rerun.blueprint as rrb
 
 from alp3d_core.config import SceneConfig, config_from_dict
+from alp3d_core.e3.protocol import targets_hidden_during
 from alp3d_core.events import (
     ActionChosen,
     AnchorUpdated,
     Backups,
+    BaseSink,
     EpisodeEnded,
     EpisodeStarted,
     Event,
@@ -51,69 +52,27 @@ from alp3d_core.events import (
     StatsReset,
     StepEnded,
     StepStarted,
-    event_from_dict,
-    event_to_dict,
 )
-from alp3d_core.replay import TreeRebuilder
-from alp3d_core.scene import TARGET_RGBA, E3Scene, build_scene
-from alp3d_viz.colors import GOLD, q_colors
+from alp3d_core.planning import TreeRebuilder
+from alp3d_core.robot import TARGET_RGBA, E3Scene, build_scene
+from alp3d_viz.record.codec import encode_event
+from alp3d_viz.record.scene_log import (
+    blueprint,
+    log_body_poses,
+    log_robot_meshes,
+    log_tree,
+    rgb255,
+)
 
-__all__ = ["EVENTS_ENTITY", "RerunSink", "blueprint", "decode_event", "encode_event"]
+__all__ = ["EVENTS_ENTITY", "RerunSink"]
 
 EVENTS_ENTITY = "events"
-_ROBOT_BODIES = ("link0", "link1", "link2", "link3", "link4", "link5", "link6", "link7", "hand",
-                 "left_finger", "right_finger")
-
-
 # What the planner sends while it searches: handled in bulk after the cycle.
 _SEARCH_EVENTS = frozenset({Backups, NodeExpanded, NodeEvaluated, ImaginedFrame, StatsReset,
                             PlanningStarted, PlanningEnded, ActionChosen, RootAdvanced})
 
 
-def encode_event(event: Event) -> str:
-    """An event as stored in a recording: JSON (``j:``), or for large events (frames) JSON
-    zlib-compressed and base64-encoded (``z:``, about 5x smaller)."""
-    raw = json.dumps(event_to_dict(event), separators=(",", ":"))
-    if len(raw) < 4096:
-        return "j:" + raw
-    return "z:" + base64.b64encode(zlib.compress(raw.encode(), 6)).decode()
-
-
-def decode_event(text: str) -> Event:
-    """Inverse of :func:`encode_event`."""
-    if text.startswith("j:"):
-        return event_from_dict(json.loads(text[2:]))
-    if text.startswith("z:"):
-        return event_from_dict(json.loads(zlib.decompress(base64.b64decode(text[2:]))))
-    raise ValueError("unknown event encoding")
-
-
-def blueprint() -> rrb.Blueprint:
-    """3D view beside the camera images, time series and the text log."""
-    return rrb.Blueprint(
-        rrb.Horizontal(
-            rrb.Spatial3DView(origin="world", name="scene and search tree"),
-            rrb.Vertical(
-                rrb.Horizontal(
-                    rrb.Spatial2DView(origin="world/anchor/camera", name="wrist (anchor)"),
-                    rrb.Spatial2DView(origin="cameras/workspace", name="workspace"),
-                    rrb.Spatial2DView(origin="imagined", name="imagined"),
-                ),
-                rrb.TimeSeriesView(origin="metrics/task", name="task"),
-                rrb.TimeSeriesView(origin="metrics/planner", name="planner"),
-                rrb.TextLogView(origin="log", name="events"),
-            ),
-            column_shares=[3, 2],
-        ),
-        collapse_panels=True,
-    )
-
-
-def _color(rgba: tuple[float, ...]) -> list[int]:
-    return [int(255 * c) for c in rgba[:3]]
-
-
-class RerunSink:
+class RerunSink(BaseSink):
     """Turns events into a rerun recording (see the module docstring)."""
 
     def __init__(self, rec: rr.RecordingStream, *, frames: bool = True,
@@ -139,73 +98,13 @@ class RerunSink:
         self._path: list[np.ndarray] = []
         self._episode = 0
         self._static_done = False
+        self._handlers: dict[type[Event], Callable[[Any], None]] = {
+            EpisodeStarted: self._episode_started, StepStarted: self._step_started,
+            AnchorUpdated: self._anchor_updated, RealFrame: self._real_frame,
+            Perceived: self._perceived, MemoryUpdated: self._memory_updated,
+            StepEnded: self._step_ended, EpisodeEnded: self._episode_ended}
         rec.send_blueprint(blueprint())
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-
-    # -- helpers --------------------------------------------------------------------------------
-    def _log_robot_meshes(self, scene: E3Scene) -> None:
-        m = scene.model
-        for name in _ROBOT_BODIES:
-            b = m.body(name).id
-            verts, faces, colors, offset = [], [], [], 0
-            for g in range(m.ngeom):
-                # Collision meshes: a few thousand triangles for the whole arm, where the
-                # visual ones have 136k (megabytes in every recording).
-                if m.geom_bodyid[g] != b or m.geom_group[g] != 3 or \
-                        m.geom_type[g] != mujoco.mjtGeom.mjGEOM_MESH:
-                    continue
-                mid = m.geom_dataid[g]
-                va, vn = m.mesh_vertadr[mid], m.mesh_vertnum[mid]
-                fa, fn = m.mesh_faceadr[mid], m.mesh_facenum[mid]
-                R = np.zeros(9)
-                mujoco.mju_quat2Mat(R, m.geom_quat[g])
-                v = m.mesh_vert[va:va + vn] @ R.reshape(3, 3).T + m.geom_pos[g]
-                dark = name in ("hand", "left_finger", "right_finger")
-                rgba = (0.3, 0.3, 0.3, 1.0) if dark else (0.92, 0.92, 0.94, 1.0)
-                verts.append(v)
-                faces.append(m.mesh_face[fa:fa + fn] + offset)
-                colors.append(np.tile(np.array(_color(tuple(rgba)), np.uint8), (vn, 1)))
-                offset += vn
-            if verts:
-                self.rec.log(f"world/robot/{name}/mesh", rr.Mesh3D(
-                    vertex_positions=np.concatenate(verts).astype(np.float32),
-                    triangle_indices=np.concatenate(faces).astype(np.uint32),
-                    vertex_colors=np.concatenate(colors)), static=True)
-
-    def _log_body_poses(self, q: np.ndarray) -> None:
-        assert self._scene is not None and self._data is not None
-        d = self._data
-        d.qpos[self._scene.qpos_adr] = q
-        mujoco.mj_kinematics(self._scene.model, d)
-        for name in _ROBOT_BODIES:
-            b = self._scene.model.body(name).id
-            self.rec.log(f"world/robot/{name}", rr.Transform3D(
-                translation=d.xpos[b].copy(), mat3x3=d.xmat[b].reshape(3, 3).copy()))
-
-    def _log_tree(self) -> None:
-        snap = self._tree.snapshot()
-        if snap is None:
-            return
-        choice = self._choice
-        if choice is not None and choice.chosen >= 0 and choice.root >= 0 \
-                and choice.chosen < snap.size:
-            self.rec.log("world/tree/chosen", rr.LineStrips3D(
-                [[snap.tcp[choice.root], snap.tcp[choice.chosen]]], radii=0.003, colors=[GOLD]))
-        ids = np.nonzero(snap.alive)[0]
-        q = snap.q_value[ids]
-        finite = q[np.isfinite(q)]
-        lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
-        self.rec.log("world/tree/nodes", rr.Points3D(
-            snap.tcp[ids], colors=q_colors(q, lo, hi),
-            radii=(0.004 + 0.002 * np.log1p(snap.visits[ids])).astype(np.float32),
-            labels=[str(i) for i in ids]))
-        kids = ids[snap.parent[ids] >= 0]
-        kids = kids[snap.alive[snap.parent[kids]]]
-        strips = np.stack([snap.tcp[snap.parent[kids]], snap.tcp[kids]], axis=1)
-        self.rec.log("world/tree/edges", rr.LineStrips3D(
-            strips.astype(np.float32),
-            radii=(0.0008 + 0.0006 * np.log1p(snap.visits[kids])).astype(np.float32),
-            colors=[200, 200, 200]))
 
     # -- the sink ----------------------------------------------------------------------------
     def handle(self, event: Event) -> None:
@@ -217,86 +116,109 @@ class RerunSink:
         if type(event) in _SEARCH_EVENTS:
             return
         self._catch_up()
+        self.rec.set_time("event", sequence=self._index - 1)
+        self.rec.set_time("simulation", sequence=self._simulation)
+        handler = self._handlers.get(type(event))
+        if handler is not None:
+            handler(event)
+
+    def _episode_started(self, event: EpisodeStarted) -> None:
         rec = self.rec
-        rec.set_time("event", sequence=self._index - 1)
-        rec.set_time("simulation", sequence=self._simulation)
-        if isinstance(event, EpisodeStarted):
-            self._episode = event.episode
-            rec.set_time("episode", sequence=event.episode)
-            cfg = json.loads(event.config_json)
-            self._scene = build_scene(config_from_dict(SceneConfig, cfg["scene"]))
-            self._data = self._scene.new_data()
-            if not self._static_done:
-                self._log_robot_meshes(self._scene)
-                self._static_done = True
-            self._log_body_poses(self._scene.home_q)
-            rec.log("world/targets/true", rr.Points3D(
-                event.targets, radii=self._scene.config.target_radius_m,
-                colors=[_color(TARGET_RGBA[k]) for k in event.labels], labels=list(event.labels)))
-            self._path = []
-            rec.log("log", rr.TextLog(f"episode {event.episode} (seed {event.seed}, "
-                                      f"{event.variant})", level=rr.TextLogLevel.INFO))
-        elif isinstance(event, StepStarted):
-            rec.set_time("step", sequence=event.step)
-            self._goal = event.goal_true
-            rec.log("world/goal", rr.Points3D([event.goal_true], radii=0.012, colors=[230, 30, 30],
-                                              labels=[f"goal {event.goal_label}"]))
-            rec.log("log", rr.TextLog(f"step {event.step}: reach {event.goal_label}"
-                                      f"{' (memory)' if event.memory_required else ''}"))
-        elif isinstance(event, AnchorUpdated):
-            self._log_planning()
-            # The tree the planner just chose from is drawn here, after the planning cycle,
-            # so that drawing it never slows the search down.
-            rec.set_time("action", sequence=event.action_index - 1)
-            self._log_tree()
-            self._flush_events()
-            rec.set_time("action", sequence=event.action_index)
-            self._log_body_poses(event.q_measured)
-            c2w = event.c2w_after
-            rec.log("world/anchor", rr.Transform3D(translation=c2w[:3, 3].copy(),
-                                                   mat3x3=c2w[:3, :3].copy()))
-            self._path.append(event.tcp)
-            if len(self._path) > 1:
-                rec.log("world/tcp_path", rr.LineStrips3D([np.array(self._path)], radii=0.002,
-                                                          colors=[20, 160, 180]))
-            if self._goal is not None:
-                rec.log("metrics/task/distance_to_goal_m",
-                        rr.Scalars(float(np.linalg.norm(event.tcp - self._goal))))
-        elif isinstance(event, RealFrame) and self._frames:
-            h, w = (event.rgb if event.rgb is not None else event.depth).shape[:2]  # type: ignore[union-attr]
-            path = "world/anchor/camera" if event.camera == "wrist" else "cameras/workspace"
-            if event.camera == "wrist":
-                rec.log(path, rr.Pinhole(image_from_camera=event.intrinsics, resolution=[w, h],
-                                         camera_xyz=rr.ViewCoordinates.RUB,
-                                         image_plane_distance=0.05))
-            if event.rgb is not None:
-                rec.log(f"{path}/rgb", rr.Image(event.rgb).compress(jpeg_quality=85))
-        elif isinstance(event, Perceived):
-            if len(event.labels):
-                rec.log("world/targets/perceived", rr.Points3D(
-                    event.positions, radii=0.008, colors=[[255, 255, 255]] * len(event.labels),
-                    labels=[f"seen {k}" for k in event.labels]))
-            else:
-                rec.log("world/targets/perceived", rr.Clear(recursive=False))
-        elif isinstance(event, MemoryUpdated) and event.entry == "target":
-            rec.log(f"world/targets/remembered/{event.label}", rr.Points3D(
+        self._episode = event.episode
+        rec.set_time("episode", sequence=event.episode)
+        cfg = json.loads(event.config_json)
+        self._scene = build_scene(config_from_dict(SceneConfig, cfg["scene"]))
+        self._data = self._scene.new_data()
+        if not self._static_done:
+            log_robot_meshes(rec, self._scene)
+            self._static_done = True
+        log_body_poses(rec, self._scene, self._data, self._scene.home_q)
+        rec.log("world/targets/true", rr.Points3D(
+            event.targets, radii=self._scene.config.target_radius_m,
+            colors=[rgb255(TARGET_RGBA[k]) for k in event.labels], labels=list(event.labels)))
+        self._path = []
+        rec.log("log", rr.TextLog(f"episode {event.episode} (seed {event.seed}, "
+                                  f"{event.variant})", level=rr.TextLogLevel.INFO))
+
+    def _step_started(self, event: StepStarted) -> None:
+        rec = self.rec
+        rec.set_time("step", sequence=event.step)
+        self._goal = event.goal_true
+        rec.log("world/goal", rr.Points3D([event.goal_true], radii=0.012, colors=[230, 30, 30],
+                                          labels=[f"goal {event.goal_label}"]))
+        rec.log("log", rr.TextLog(f"step {event.step}: reach {event.goal_label}"
+                                  f"{' (memory)' if event.memory_required else ''}"))
+
+    def _anchor_updated(self, event: AnchorUpdated) -> None:
+        rec = self.rec
+        self._log_planning()
+        # The tree the planner just chose from is drawn here, after the planning cycle,
+        # so that drawing it never slows the search down.
+        rec.set_time("action", sequence=event.action_index - 1)
+        snap = self._tree.snapshot()
+        if snap is not None:
+            log_tree(rec, snap, self._choice)
+        self._flush_events()
+        rec.set_time("action", sequence=event.action_index)
+        assert self._scene is not None and self._data is not None
+        log_body_poses(rec, self._scene, self._data, event.q_measured)
+        c2w = event.c2w_after
+        rec.log("world/anchor", rr.Transform3D(translation=c2w[:3, 3].copy(),
+                                               mat3x3=c2w[:3, :3].copy()))
+        self._path.append(event.tcp)
+        if len(self._path) > 1:
+            rec.log("world/tcp_path", rr.LineStrips3D([np.array(self._path)], radii=0.002,
+                                                      colors=[20, 160, 180]))
+        if self._goal is not None:
+            rec.log("metrics/task/distance_to_goal_m",
+                    rr.Scalars(float(np.linalg.norm(event.tcp - self._goal))))
+
+    def _real_frame(self, event: RealFrame) -> None:
+        if not self._frames:
+            return
+        rec = self.rec
+        h, w = (event.rgb if event.rgb is not None else event.depth).shape[:2]  # type: ignore[union-attr]
+        path = "world/anchor/camera" if event.camera == "wrist" else "cameras/workspace"
+        if event.camera == "wrist":
+            rec.log(path, rr.Pinhole(image_from_camera=event.intrinsics, resolution=[w, h],
+                                     camera_xyz=rr.ViewCoordinates.RUB,
+                                     image_plane_distance=0.05))
+        if event.rgb is not None:
+            rec.log(f"{path}/rgb", rr.Image(event.rgb).compress(jpeg_quality=85))
+
+    def _perceived(self, event: Perceived) -> None:
+        if len(event.labels):
+            self.rec.log("world/targets/perceived", rr.Points3D(
+                event.positions, radii=0.008, colors=[[255, 255, 255]] * len(event.labels),
+                labels=[f"seen {k}" for k in event.labels]))
+        else:
+            self.rec.log("world/targets/perceived", rr.Clear(recursive=False))
+
+    def _memory_updated(self, event: MemoryUpdated) -> None:
+        if event.entry == "target":
+            self.rec.log(f"world/targets/remembered/{event.label}", rr.Points3D(
                 [event.position], radii=0.006, colors=[255, 200, 0],
                 labels=[f"memory {event.label} ({event.sightings})"]))
-        elif isinstance(event, StepEnded):
-            rec.log("metrics/task/step_success", rr.Scalars(1.0 if event.success else 0.0))
-            rec.log("metrics/task/final_distance_m", rr.Scalars(event.final_distance_m))
-            rec.log("log", rr.TextLog(
-                f"step {event.step} {'succeeded' if event.success else 'FAILED'}: "
-                f"{event.final_distance_m * 100:.1f} cm after {event.actions} actions",
-                level=rr.TextLogLevel.INFO if event.success else rr.TextLogLevel.WARN))
-            if event.step == 3:
-                rec.log("log", rr.TextLog("A and B are occluded from now on"))
-            self._flush_events()
-            rec.flush()  # a crash from here on still leaves every complete step readable
-        elif isinstance(event, EpisodeEnded):
-            rec.log("metrics/task/episode_success_rate", rr.Scalars(float(np.mean(event.success))))
-            self._flush_events()
-            rec.flush()
+
+    def _step_ended(self, event: StepEnded) -> None:
+        rec = self.rec
+        rec.log("metrics/task/step_success", rr.Scalars(1.0 if event.success else 0.0))
+        rec.log("metrics/task/final_distance_m", rr.Scalars(event.final_distance_m))
+        rec.log("log", rr.TextLog(
+            f"step {event.step} {'succeeded' if event.success else 'FAILED'}: "
+            f"{event.final_distance_m * 100:.1f} cm after {event.actions} actions",
+            level=rr.TextLogLevel.INFO if event.success else rr.TextLogLevel.WARN))
+        hidden = targets_hidden_during(event.step + 1)
+        if hidden and not targets_hidden_during(event.step):
+            rec.log("log", rr.TextLog(f"{' and '.join(hidden)} are occluded from now on"))
+        self._flush_events()
+        rec.flush()  # a crash from here on still leaves every complete step readable
+
+    def _episode_ended(self, event: EpisodeEnded) -> None:
+        self.rec.log("metrics/task/episode_success_rate",
+                     rr.Scalars(float(np.mean(event.success))))
+        self._flush_events()
+        self.rec.flush()
 
     def _log_planning(self) -> None:
         for e in self._planning:

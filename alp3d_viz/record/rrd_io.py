@@ -7,10 +7,12 @@ import zlib
 from pathlib import Path
 
 import rerun as rr
+from rerun.chunk import RrdReader
 
 from alp3d_core.errors import Alp3dError
 from alp3d_core.events import Event
-from alp3d_viz.record.rerun_sink import EVENTS_ENTITY, decode_event
+from alp3d_viz.record.codec import decode_event
+from alp3d_viz.record.rerun_sink import EVENTS_ENTITY
 
 __all__ = ["RecordingError", "read_events"]
 
@@ -31,7 +33,6 @@ def read_events(path: str | Path) -> list[Event]:
         RecordingError: the file is missing, not an .rrd, from an unreadable rerun version,
             or holds no alp3d events.
     """
-    from rerun.chunk import RrdReader
 
     p = Path(path)
     if not p.is_file():

@@ -1,0 +1,99 @@
+"""Argument helpers shared by the ``alp3d`` subcommands: one-line usage errors, checked
+output paths, and the planner flags that every agent-running command takes."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+from pathlib import Path
+from typing import Any
+
+from alp3d_core.config import AgentConfig
+from alp3d_core.e3.presets import preset
+from alp3d_core.errors import Alp3dError
+
+__all__ = ["UsageError", "add_agent_arguments", "agent_config_from_args", "int_list",
+           "writable_path"]
+
+
+class UsageError(Alp3dError):
+    """A command-line argument is not acceptable."""
+
+
+def int_list(text: str, what: str) -> list[int]:
+    try:
+        values = [int(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise UsageError(f"--{what} must be comma-separated integers, got {text!r}") from None
+    if not values:
+        raise UsageError(f"--{what} must name at least one integer")
+    return values
+
+
+def writable_path(path: str | None, flag: str) -> Path | None:
+    """Check, before any work, that ``path`` can be written; returns it as a Path."""
+    if path is None:
+        return None
+    p = Path(path)
+    parent = p.parent if str(p.parent) else Path(".")
+    if p.is_dir():
+        raise UsageError(f"{flag} {path} is a folder; give a file path")
+    if not parent.is_dir():
+        raise UsageError(f"{flag} {path}: folder {parent} does not exist")
+    if not os.access(parent, os.W_OK) or (p.exists() and not os.access(p, os.W_OK)):
+        raise UsageError(f"{flag} {path} is not writable")
+    return p
+
+
+def add_agent_arguments(p: argparse.ArgumentParser) -> None:
+    """Planner and protocol flags shared by ``e3``, ``record`` and ``live``."""
+    g = p.add_argument_group("planner (defaults come from --preset)")
+    g.add_argument("--preset", default="alp3d", help="alp3d (project defaults) or paper")
+    g.add_argument("--depth", "-D", type=int, help="lookahead depth D")
+    g.add_argument("--branching", "-B", type=int, help="candidate actions per node B")
+    g.add_argument("--c", type=float, help="UCB constant used with F4")
+    g.add_argument("--sims", type=int, help="simulations per planning cycle")
+    g.add_argument("--seconds", type=float, help="wall-clock budget per cycle instead of --sims")
+    for fix, text in (("f1", "max-Q action choice, zero action filtered"),
+                      ("f2", "reset depths after re-rooting"), ("f3", "max backup"),
+                      ("f4", "small UCB constant")):
+        g.add_argument(f"--{fix}", action=argparse.BooleanOptionalAction, default=None,
+                       help=f"{fix.upper()}: {text}")
+    g.add_argument("--scorer", help="exact, hybrid, semantic or latent")
+    g.add_argument("--world-model", help="geometric, mujoco or latent")
+    g.add_argument("--sampler", help="joint (paper) or directed (project)")
+    g.add_argument("--sigma", type=float, help="Gaussian joint-delta scale (rad)")
+    g.add_argument("--action-scale", type=float, help="largest joint change of an action (rad)")
+    g.add_argument("--threshold", type=float, help="success radius (m)")
+    g.add_argument("--actions-per-step", type=int, help="physical actions per step")
+    g.add_argument("--stop-radius", type=float, help="end a step early within this radius (m)")
+
+
+def agent_config_from_args(a: argparse.Namespace, variant: str | None = None) -> AgentConfig:
+    """The preset, overridden by whatever flags were given (validated by the configs)."""
+    cfg = preset(a.preset)
+    mcts: dict[str, Any] = {}
+    for flag, name in (("depth", "depth"), ("branching", "branching"), ("c", "c"),
+                       ("sims", "budget_sims"), ("seconds", "budget_seconds"),
+                       ("f1", "f1_max_q"), ("f2", "f2_reset_depths"), ("f3", "f3_max_backup"),
+                       ("f4", "f4_small_c")):
+        if getattr(a, flag, None) is not None:
+            mcts[name] = getattr(a, flag)
+    sampler: dict[str, Any] = {}
+    for flag, name in (("sampler", "kind"), ("sigma", "sigma_rad"),
+                       ("action_scale", "max_step_rad")):
+        if getattr(a, flag, None) is not None:
+            sampler[name] = getattr(a, flag)
+    top: dict[str, Any] = {}
+    for flag, name in (("scorer", "scorer"), ("world_model", "world_model"),
+                       ("threshold", "threshold_m"), ("actions_per_step", "actions_per_step"),
+                       ("stop_radius", "stop_radius_m")):
+        if getattr(a, flag, None) is not None:
+            top[name] = getattr(a, flag)
+    if variant is not None:
+        top["variant"] = variant
+    return dataclasses.replace(cfg, mcts=dataclasses.replace(cfg.mcts, **mcts),
+                               sampler=dataclasses.replace(cfg.sampler, **sampler), **top)
+
+

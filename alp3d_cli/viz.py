@@ -1,0 +1,162 @@
+"""The debugger's subcommands: ``live``, ``record``, ``replay``, ``inspect`` and ``bench``.
+
+They need the viz extra; the parser registers them only when ``alp3d_viz`` imports, and each
+loads its heavy libraries (viser, rerun, a browser driver) when it runs, so ``alp3d --help``
+and the core's commands stay fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from alp3d_cli.args import add_agent_arguments, agent_config_from_args, writable_path
+from alp3d_core.errors import Alp3dError
+
+__all__ = ["register"]
+
+
+def _cmd_live(a: argparse.Namespace) -> int:
+    from alp3d_viz.live.app import LiveApp, serve  # noqa: PLC0415 - viz extra, on use
+
+    if a.host not in ("127.0.0.1", "localhost", "::1") and not a.expose:
+        raise Alp3dError(f"--host {a.host} would expose the debugger beyond this machine; "
+                         "add --expose to mean it")
+    cfg = agent_config_from_args(a, variant=a.variant)
+    app = LiveApp(cfg, host=a.host, port=a.port, seed=a.seed, episode=a.episode,
+                  results=a.results, speed=a.speed, start_playing=not a.paused)
+    print(f"alp3d live: open {app.url}  (Ctrl-C to stop)", flush=True)
+    serve(app)
+    return 0
+
+
+def _cmd_record(a: argparse.Namespace) -> int:
+    from alp3d_viz.record.recorder import record_episodes  # noqa: PLC0415 - viz extra, on use
+
+    if a.out is None:
+        raise Alp3dError("--out is required, e.g. --out recordings/NAME.rrd")
+    out = writable_path(a.out, "--out")
+    assert out is not None
+    if out.suffix != ".rrd":
+        raise Alp3dError(f"--out {out} must end in .rrd")
+    episodes = list(range(a.episode, a.episode + a.episodes))
+    cfg = agent_config_from_args(a, variant=a.variant)
+    t0 = time.perf_counter()
+    try:
+        results = record_episodes(cfg, seed=a.seed, episodes=episodes, out=out,
+                                  frames=not a.no_frames, imagined_every=a.imagined_every,
+                                  progress=not a.quiet)
+    except KeyboardInterrupt:
+        print(f"interrupted: {out} keeps every complete step", file=sys.stderr)
+        return 130
+    for r in results:
+        cells = " ".join(f"{s.step}:{'ok' if s.success else 'FAIL'}"
+                         f"({s.final_distance_m * 100:.1f}cm)" for s in r.steps)
+        print(f"episode {r.episode}: {cells}")
+    print(f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB, {time.perf_counter() - t0:.1f} s)")
+    return 0
+
+
+
+
+def _cmd_replay(a: argparse.Namespace) -> int:
+    from alp3d_viz.record.recorder import rerun_binary, web_viewer_url  # noqa: PLC0415 - viz extra, on use
+    from alp3d_viz.record.rrd_io import read_events  # noqa: PLC0415 - viz extra, on use
+
+    events = read_events(a.file)  # a clear error for anything rerun cannot read
+    web = a.web or not os.environ.get("DISPLAY")
+    cmd = [rerun_binary(), str(a.file)]
+    if web:
+        cmd += ["--web-viewer", "--bind", "127.0.0.1", "--web-viewer-port", str(a.port),
+                "--port", str(a.grpc_port)]
+        print(f"alp3d replay: {len(events)} events; open {web_viewer_url(a.port, a.grpc_port)} "
+              "(Ctrl-C to stop)", flush=True)
+    try:
+        return subprocess.call(cmd)
+    except KeyboardInterrupt:
+        return 0
+
+
+def _cmd_inspect(a: argparse.Namespace) -> int:
+    from alp3d_viz.live.app import LiveApp, serve  # noqa: PLC0415 - viz extra, on use
+    from alp3d_viz.record.rrd_io import read_events  # noqa: PLC0415 - viz extra, on use
+    from alp3d_viz.session import RecordedSession  # noqa: PLC0415 - viz extra, on use
+
+    events = read_events(a.file)
+    session = RecordedSession(events)
+    app = LiveApp(session.config, host="127.0.0.1", port=a.port, session=session,
+                  start_playing=False)
+    print(f"alp3d inspect: {len(events)} events from {a.file}; open {app.url} (Ctrl-C to stop)",
+          flush=True)
+    serve(app)
+    return 0
+
+
+def _cmd_bench(a: argparse.Namespace) -> int:
+    from alp3d_viz.bench import run_bench, table, write_readme  # noqa: PLC0415 - viz extra, on use
+
+    out = writable_path(a.json, "--json")
+    readme = Path(a.readme) if a.readme else None
+    t = time.perf_counter()
+    r = run_bench(quick=a.quick, progress=lambda s: print(f"… {s}", flush=True))
+    r["bench_s"] = time.perf_counter() - t
+    text = table(r)
+    print(text)
+    if out is not None:
+        out.write_text(json.dumps(r, indent=1))
+        print(f"wrote {out}")
+    if readme is not None:
+        write_readme(readme, text + f"\n\nCommand: `alp3d bench{' --quick' if a.quick else ''}`"
+                      f" ({r['bench_s']:.0f} s).")
+        print(f"updated {readme}")
+    return 0
+
+
+def register(sub: Any) -> None:
+    """Add the debugger's subcommands to the ``alp3d`` parser."""
+    p = sub.add_parser("live", help="watch the planner in the browser (viser)")
+    p.add_argument("--host", default="127.0.0.1", help="address to bind (default: local only)")
+    p.add_argument("--expose", action="store_true", help="allow a --host beyond this machine")
+    p.add_argument("--port", type=int, default=8080)
+    p.add_argument("--variant", default="3d-alp")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--episode", type=int, default=0)
+    p.add_argument("--results", help="an E3 results file: browse and replay its failures")
+    p.add_argument("--speed", type=float, default=2.0, help="physical actions per second")
+    p.add_argument("--paused", action="store_true", help="start paused")
+    add_agent_arguments(p)
+    p.set_defaults(func=_cmd_live)
+    r = sub.add_parser("record", help="record E3 episodes to a rerun .rrd file")
+    r.add_argument("--variant", default="3d-alp")
+    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--episode", type=int, default=0, help="first episode index")
+    r.add_argument("--episodes", type=int, default=1, help="how many episodes")
+    r.add_argument("--out", help="recordings/NAME.rrd")
+    r.add_argument("--no-frames", action="store_true", help="leave real camera frames out")
+    r.add_argument("--imagined-every", type=int, default=1,
+                   help="show every k-th imagined frame (MuJoCo world model); 0 keeps "
+                        "imagined pixels out of the file altogether")
+    r.add_argument("--quiet", action="store_true")
+    add_agent_arguments(r)
+    r.set_defaults(func=_cmd_record)
+    p = sub.add_parser("replay", help="open a recording in rerun's viewer")
+    p.add_argument("file")
+    p.add_argument("--web", action="store_true", help="serve rerun's web viewer on 127.0.0.1")
+    p.add_argument("--port", type=int, default=9090, help="web viewer port")
+    p.add_argument("--grpc-port", type=int, default=9876, help="port rerun serves the data on")
+    p.set_defaults(func=_cmd_replay)
+    i = sub.add_parser("inspect", help="load a recording into the viser debugger")
+    i.add_argument("file")
+    i.add_argument("--port", type=int, default=8080)
+    i.set_defaults(func=_cmd_inspect)
+    p = sub.add_parser("bench", help="measure speed and scale")
+    p.add_argument("--json", help="write the figures to this JSON file")
+    p.add_argument("--quick", action="store_true", help="a short run (about a minute)")
+    p.add_argument("--readme", help="write the table into this README's performance section")
+    p.set_defaults(func=_cmd_bench)

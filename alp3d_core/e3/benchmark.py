@@ -1,0 +1,171 @@
+"""The E3 benchmark: every variant over seeds x episodes, statistics and the results file.
+
+The results file's shape is fixed by E3.md (other tools read it). Episodes may run in worker
+processes; results are gathered in (variant, seed, episode) order, so ``--workers N`` writes
+the same file as a serial run (apart from ``wall_time_s``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import multiprocessing as mp
+import os
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from alp3d_core.config import AgentConfig, SceneConfig, config_from_dict, config_to_dict
+from alp3d_core.e3.episode import EpisodeResult, StepResult, run_episode
+from alp3d_core.e3.protocol import EXTRA_THRESHOLDS, PAPER_TABLE1
+from alp3d_core.e3.stats import mean_std, welch_p
+
+__all__ = ["DEFAULT_VARIANTS", "run_e3", "run_episodes", "summarise", "variant_configs"]
+
+DEFAULT_VARIANTS = ("greedy", "greedy-memory", "mcts-d1", "3d-alp")
+Progress = Callable[[str, int, int], None]
+
+
+def _episode_task(args: tuple[dict[str, Any], dict[str, Any], int, int]) -> dict[str, Any]:
+    agent_dict, scene_dict, seed, episode = args
+    cfg = config_from_dict(AgentConfig, agent_dict)
+    scene_cfg = config_from_dict(SceneConfig, scene_dict)
+    result = run_episode(cfg, seed, episode, scene_config=scene_cfg)
+    return {"variant": cfg.variant, **result.to_dict()}
+
+
+def _result_from_dict(variant: str, d: dict[str, Any]) -> EpisodeResult:
+    steps = tuple(StepResult(**s) for s in d["steps"])
+    return EpisodeResult(variant, d["seed"], d["episode"], steps, d.get("targets", {}))
+
+
+def _init_worker() -> None:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+def run_episodes(configs: dict[str, AgentConfig], seeds: Sequence[int], episodes: int, *,
+                 scene_config: SceneConfig, workers: int = 1,
+                 progress: Progress | None = None) -> dict[str, list[EpisodeResult]]:
+    """Run every (variant, seed, episode); results in that order for each variant."""
+    scene_dict = config_to_dict(scene_config)
+    # Episode-major order: the variants of one episode run back to back in one worker, which
+    # samples that episode's targets once. Results are regrouped by variant below.
+    cfg_dicts = [config_to_dict(cfg) for cfg in configs.values()]
+    tasks = [(c, scene_dict, int(s), e) for s in seeds for e in range(episodes) for c in cfg_dicts]
+    out: dict[str, list[EpisodeResult]] = {v: [] for v in configs}
+    raw: list[dict[str, Any]] = []
+    if workers <= 1:
+        for i, t in enumerate(tasks):
+            raw.append(_episode_task(t))
+            if progress:
+                progress(raw[-1]["variant"], i + 1, len(tasks))
+    else:
+        ctx = mp.get_context("spawn")  # a forked GL context is not safe to use
+        with ctx.Pool(workers, initializer=_init_worker) as pool:
+            results = pool.imap(_episode_task, tasks, chunksize=len(cfg_dicts))
+            for i, r in enumerate(results):
+                raw.append(r)
+                if progress:
+                    progress(r["variant"], i + 1, len(tasks))
+    for r in sorted(raw, key=lambda r: (list(configs).index(r["variant"]),
+                                         list(seeds).index(r["seed"]), r["episode"])):
+        out[r["variant"]].append(_result_from_dict(r["variant"], r))
+    return out
+
+
+def _per_seed(results: list[EpisodeResult], seeds: Sequence[int],
+              pick: Callable[[StepResult], bool]) -> tuple[list[float], list[float],
+                                                           list[list[float]]]:
+    non_mem, mem, steps = [], [], []
+    for s in seeds:
+        eps = [r for r in results if r.seed == s]
+        rows = np.array([[pick(st) for st in r.steps] for r in eps], dtype=np.float64)
+        if rows.size == 0:
+            continue
+        non_mem.append(float(rows[:, :3].mean()))
+        mem.append(float(rows[:, 3:].mean()))
+        steps.append(rows.mean(axis=0).tolist())
+    return non_mem, mem, steps
+
+
+def _success_at(step: StepResult, threshold: float) -> bool:
+    return step.success_at(threshold)
+
+
+def summarise(results: dict[str, list[EpisodeResult]], seeds: Sequence[int],
+              threshold_m: float) -> dict[str, dict[str, Any]]:
+    """Per-variant statistics in the results-file shape (E3.md), plus extra thresholds."""
+    summary: dict[str, dict[str, Any]] = {}
+    mem_per_episode: dict[str, list[float]] = {}
+    for variant, res in results.items():
+        non_mem, mem, steps = _per_seed(res, seeds, lambda st: st.success)
+        step_sr = np.mean(steps, axis=0).tolist() if steps else []
+        extra = {}
+        for thr in (threshold_m, *EXTRA_THRESHOLDS):
+            nm, m, st = _per_seed(res, seeds, functools.partial(_success_at, threshold=thr))
+            extra[f"{thr:g}"] = {"non_mem_sr": mean_std(nm), "mem_sr": mean_std(m),
+                                 "step_sr": np.mean(st, axis=0).tolist() if st else []}
+        mem_per_episode[variant] = [float(np.mean([s.success for s in r.steps[3:]])) for r in res]
+        summary[variant] = {
+            "non_mem_sr": mean_std(non_mem), "mem_sr": mean_std(mem),
+            "step_sr": step_sr, "per_seed": {"non_mem_sr": non_mem, "mem_sr": mem},
+            "success_at": extra,
+            "mean_actions_per_step": float(np.mean([s.actions for r in res for s in r.steps])),
+            "episodes": [r.to_dict() for r in res],
+        }
+    greedy = summary.get("greedy")
+    for variant, s in summary.items():
+        if greedy is None:
+            s["delta_vs_greedy"] = None
+            s["p_value_vs_greedy"] = None
+        else:
+            s["delta_vs_greedy"] = s["mem_sr"]["mean"] - greedy["mem_sr"]["mean"]
+            s["p_value_vs_greedy"] = (None if variant == "greedy" else welch_p(
+                mem_per_episode[variant], mem_per_episode["greedy"]))
+    return summary
+
+
+def run_e3(configs: dict[str, AgentConfig], *, seeds: Sequence[int], episodes: int,
+           scene_config: SceneConfig | None = None, workers: int = 1, preset: str = "alp3d",
+           progress: Progress | None = None) -> dict[str, Any]:
+    """Run E3 and return the results document (E3.md's shape)."""
+    scene_config = scene_config or SceneConfig()
+    thresholds = {cfg.threshold_m for cfg in configs.values()}
+    if len(thresholds) != 1:
+        raise ValueError("all variants of one run must share the success threshold")
+    threshold = thresholds.pop()
+    t0 = time.perf_counter()
+    results = run_episodes(configs, seeds, episodes, scene_config=scene_config, workers=workers,
+                           progress=progress)
+    wall = time.perf_counter() - t0
+    variants = summarise(results, seeds, threshold)
+    failures = [
+        {"variant": v, "seed": r.seed, "episode": r.episode, "step": st.step,
+         "final_distance_m": st.final_distance_m, "memory_required": st.memory_required}
+        for v, res in results.items() for r in res for st in r.steps if not st.success]
+    return {
+        "protocol": "E3",
+        "config": {"preset": preset, "scene": config_to_dict(scene_config),
+                   "variants": {v: config_to_dict(c) for v, c in configs.items()},
+                   "workers": workers},
+        "threshold_m": threshold,
+        "seeds": [int(s) for s in seeds],
+        "episodes_per_seed": episodes,
+        "variants": variants,
+        "failures": failures,
+        "paper_table1": PAPER_TABLE1,
+        "wall_time_s": wall,
+    }
+
+
+def variant_configs(base: AgentConfig, variants: Sequence[str]) -> dict[str, AgentConfig]:
+    """One config per variant, all sharing ``base``'s settings (``mcts-d1`` has D=1)."""
+    out = {}
+    for v in variants:
+        cfg = dataclasses.replace(base, variant=v)
+        if v == "mcts-d1":
+            cfg = dataclasses.replace(cfg, mcts=dataclasses.replace(cfg.mcts, depth=1))
+        out[v] = cfg
+    return out

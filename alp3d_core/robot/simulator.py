@@ -1,0 +1,146 @@
+"""The physical side of E3: a MuJoCo simulation that executes actions and renders real frames.
+
+A physical action is a joint-position change dq (7,) sent to the Panda's position actuators:
+``ctrl = q_measured + dq`` (clipped to the actuators' ranges). Physics then steps until the arm
+settles (every joint speed under ``settle_qvel``) or ``settle_max_steps`` is reached. The
+result reports the *measured* configuration; the anchor is updated from it by FK (paper Eq. 1),
+never from the command.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from alp3d_core.frames import Frame, intrinsics
+from alp3d_core.robot.render import renderer_for, scene_option
+from alp3d_core.robot.scene import HIDDEN_GROUP, LABELS, E3Scene
+
+__all__ = ["CAMERAS", "Execution", "Simulator"]
+
+CAMERAS = ("wrist", "workspace")
+F64 = NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True)
+class Execution:
+    """What one physical action did."""
+
+    q_before: F64  # (7,) measured before
+    q_command: F64  # (7,) position command sent to the actuators
+    q_measured: F64  # (7,) measured after settling
+    physics_steps: int
+    settled: bool
+
+
+class Simulator:
+    """One E3 episode's physical world: robot, targets, occlusion, real cameras."""
+
+    def __init__(self, scene: E3Scene, targets: Mapping[str, F64], *,
+                 model: mujoco.MjModel | None = None) -> None:
+        """``model``: a copy of ``scene.model`` to reuse (it is reset); a new copy otherwise."""
+        self.scene = scene
+        self.model = scene.reset_model(model) if model is not None else scene.copy_model()
+        self.data = scene.new_data(self.model)
+        self.data.ctrl[:] = scene.home_ctrl
+        self.targets: dict[str, F64] = {}
+        self.place_targets(targets)
+        self.occluded: set[str] = set()
+        self._ctrl_low = self.model.actuator_ctrlrange[:7, 0].copy()
+        self._ctrl_high = self.model.actuator_ctrlrange[:7, 1].copy()
+        self._option = scene_option(robot=scene.config.render_geoms)
+        self._option_visual = scene_option(robot="visual")
+
+    def place_targets(self, targets: Mapping[str, F64]) -> None:
+        """Move the target spheres to these world positions (3,) by label."""
+        self.targets = {lab: np.asarray(p, dtype=np.float64).copy() for lab, p in targets.items()}
+        for lab, p in self.targets.items():
+            self.data.mocap_pos[self.scene.target_mocap[lab]] = p
+        mujoco.mj_forward(self.model, self.data)
+
+    @property
+    def q(self) -> F64:
+        """(7,) measured arm configuration."""
+        return self.data.qpos[self.scene.qpos_adr].copy()
+
+    def tcp(self) -> F64:
+        """(3,) true TCP position (the simulator's ground truth; agents never read it)."""
+        return self.data.site("tcp").xpos.copy()
+
+    def execute(self, dq: F64) -> Execution:
+        """Send ``q + dq`` to the position actuators and step physics until settled."""
+        cfg = self.scene.config
+        q_before = self.q
+        command = np.clip(q_before + np.asarray(dq, dtype=np.float64), self._ctrl_low,
+                          self._ctrl_high)
+        self.data.ctrl[:7] = command
+        dof = self.scene.dof_adr
+        steps, settled, chunk = 0, False, 10
+        while steps < cfg.settle_max_steps:
+            mujoco.mj_step(self.model, self.data, nstep=chunk)
+            steps += chunk
+            speed = float(np.max(np.abs(self.data.qvel[dof])))
+            if steps >= cfg.settle_min_steps and speed < cfg.settle_qvel:
+                settled = True
+                break
+        mujoco.mj_forward(self.model, self.data)
+        return Execution(q_before, command, self.q, steps, settled)
+
+    def set_q(self, q: F64) -> None:
+        """Teleport the arm to q (7,) at rest, command held there (for checks and replays)."""
+        self.data.qpos[self.scene.qpos_adr] = q
+        self.data.qvel[:] = 0.0
+        self.data.ctrl[:7] = q
+        mujoco.mj_forward(self.model, self.data)
+
+    def occlude(self, labels: Iterable[str]) -> None:
+        """From now on these targets appear in no frame and no segmentation."""
+        for lab in labels:
+            if lab not in LABELS:
+                raise ValueError(f"unknown target {lab!r}; expected one of {LABELS}")
+            self.model.geom_group[self.scene.target_geom[lab]] = HIDDEN_GROUP
+            self.occluded.add(lab)
+
+    def camera_c2w(self, camera: str) -> F64:
+        """(4, 4) c2w of a real camera from MuJoCo's own camera pose."""
+        cid = self.scene.wrist_cam if camera == "wrist" else self.scene.workspace_cam
+        T = np.eye(4)
+        T[:3, :3] = self.data.cam_xmat[cid].reshape(3, 3)
+        T[:3, 3] = self.data.cam_xpos[cid]
+        return T
+
+    def observe(self, cameras: Iterable[str] = CAMERAS, *, rgb: bool = False,
+                visual_rgb: bool = True) -> dict[str, Frame]:
+        """Real frames (depth and segmentation, RGB when asked) of the named cameras.
+
+        ``visual_rgb`` draws the RGB image with the visual meshes (as a person would see it);
+        depth and segmentation use the scene's ``render_geoms``.
+        """
+        cfg = self.scene.config
+        frames = {}
+        tcp = self.tcp()
+        for cam in cameras:
+            if cam not in CAMERAS:
+                raise ValueError(f"unknown camera {cam!r}; expected one of {CAMERAS}")
+            wrist = cam == "wrist"
+            cid = self.scene.wrist_cam if wrist else self.scene.workspace_cam
+            fovy = cfg.wrist_fovy_deg if wrist else cfg.workspace_fovy_deg
+            h, w = cfg.wrist_hw if wrist else cfg.real_hw
+            renderer = renderer_for(self.scene, h, w)
+            img = None
+            if rgb:
+                img, _, _ = renderer.render(
+                    self.model, self.data, cid,
+                    self._option_visual if visual_rgb else self._option, rgb=True)
+            _, depth, seg = renderer.render(self.model, self.data, cid, self._option,
+                                            depth=True, segmentation=True)
+            frames[cam] = Frame(c2w=self.camera_c2w(cam), tcp=tcp, rgb=img, depth=depth,
+                                segmentation=seg, intrinsics=intrinsics(fovy, h, w), camera=cam)
+        return frames
+
+    def close(self) -> None:
+        """Nothing to release: renderers are shared per process (``renderer_for``)."""

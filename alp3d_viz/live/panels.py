@@ -1,0 +1,111 @@
+"""The debugger's control tabs, each built by one function that returns its handles."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import viser
+
+from alp3d_core.config import SCORERS, VARIANTS, WORLD_MODELS, AgentConfig
+from alp3d_viz.session import GRANULARITIES, Rewindable, Session
+
+__all__ = ["PlannerTab", "RunTab", "build_planner_tab", "build_run_tab"]
+
+_STEP_LABELS = {"simulation": "Step one simulation", "cycle": "Step one planning cycle",
+                "action": "Step one physical action", "step": "Step one E3 step",
+                "episode": "Step one episode"}
+
+
+@dataclass
+class RunTab:
+    """The Run tab: play, pause, step at every granularity, speed, restart, the cameras."""
+
+    steps: dict[str, viser.GuiButtonHandle]
+    speed: viser.GuiSliderHandle[float]
+    workspace_img: viser.GuiImageHandle
+    wrist_img: viser.GuiImageHandle
+
+
+def build_run_tab(gui: Any, session: Session) -> RunTab:
+    """The Run tab's widgets, wired to ``session`` (call inside the tab's context)."""
+    row = gui.add_button_group("", ["Play", "Pause"])
+
+    @row.on_click
+    def _(e: Any) -> None:
+        (session.play if e.target.value == "Play" else session.pause)()
+
+    steps = {}
+    for granularity in GRANULARITIES:
+        btn = gui.add_button(_STEP_LABELS[granularity])
+        btn.on_click(lambda _e, g=granularity: session.step(g))
+        steps[granularity] = btn
+    speed = gui.add_slider("Actions / s (0 = max)", 0.0, 20.0, 0.5, 4.0)
+
+    @speed.on_update
+    def _(_e: Any) -> None:
+        session.set_speed(float(speed.value))
+
+    restart = gui.add_button("Restart episode")
+    restart.on_click(lambda _e: session.restart())
+    if isinstance(session, Rewindable):  # recordings can go backwards
+        back = gui.add_button_group("Back one", ["cycle", "action", "step"])
+        back.on_click(lambda e: session.step_back(e.target.value))
+    blank = np.zeros((120, 160, 3), np.uint8)
+    return RunTab(steps=steps, speed=speed,
+                  workspace_img=gui.add_image(blank, label="workspace camera"),
+                  wrist_img=gui.add_image(blank, label="wrist camera (anchor)"))
+
+
+@dataclass
+class PlannerTab:
+    """The Planner tab: variant, planner settings, F1-F4, scorer, world model, seed, episode."""
+
+    variant: viser.GuiDropdownHandle[str]
+    depth: viser.GuiNumberHandle[int]
+    branching: viser.GuiNumberHandle[int]
+    c: viser.GuiNumberHandle[float]
+    budget: viser.GuiNumberHandle[int]
+    fixes: list[viser.GuiCheckboxHandle]
+    scorer: viser.GuiDropdownHandle[str]
+    world_model: viser.GuiDropdownHandle[str]
+    seed: viser.GuiNumberHandle[int]
+    episode: viser.GuiNumberHandle[int]
+    message: viser.GuiMarkdownHandle
+
+    def config(self, base: AgentConfig) -> AgentConfig:
+        """``base`` with the tab's values (the configs validate them)."""
+        mcts = dataclasses.replace(
+            base.mcts, depth=int(self.depth.value), branching=int(self.branching.value),
+            c=float(self.c.value), budget_sims=int(self.budget.value),
+            f1_max_q=self.fixes[0].value, f2_reset_depths=self.fixes[1].value,
+            f3_max_backup=self.fixes[2].value, f4_small_c=self.fixes[3].value)
+        return dataclasses.replace(base, variant=self.variant.value, mcts=mcts,
+                                   scorer=self.scorer.value, world_model=self.world_model.value)
+
+
+def build_planner_tab(gui: Any, session: Session, on_apply: Callable[[], None]) -> PlannerTab:
+    """The Planner tab's widgets, initialised from ``session`` (call inside the tab)."""
+    cfg = session.config
+    fields = dict(
+        variant=gui.add_dropdown("variant", list(VARIANTS), initial_value=cfg.variant),
+        depth=gui.add_number("D (depth)", cfg.mcts.depth, min=1, max=6, step=1),
+        branching=gui.add_number("B (branching)", cfg.mcts.branching, min=1, max=16, step=1),
+        c=gui.add_number("c (UCB, with F4)", cfg.mcts.c, min=0.0, step=0.005),
+        budget=gui.add_number("budget (simulations)", cfg.mcts.budget_sims, min=1, step=1),
+        fixes=[gui.add_checkbox(label, value) for label, value in (
+            ("F1 max-Q choice, no zero action", cfg.mcts.f1_max_q),
+            ("F2 reset depths on re-root", cfg.mcts.f2_reset_depths),
+            ("F3 max backup", cfg.mcts.f3_max_backup),
+            ("F4 c = 0.02 (off: sqrt 2)", cfg.mcts.f4_small_c))],
+        scorer=gui.add_dropdown("scorer", list(SCORERS), initial_value=cfg.scorer),
+        world_model=gui.add_dropdown("world model", list(WORLD_MODELS),
+                                     initial_value=cfg.world_model),
+        seed=gui.add_number("seed", session.seed, min=0, step=1),
+        episode=gui.add_number("episode", session.episode, min=0, step=1))
+    apply = gui.add_button("Apply (next planning cycle)")
+    apply.on_click(lambda _e: on_apply())
+    return PlannerTab(**fields, message=gui.add_markdown(""))

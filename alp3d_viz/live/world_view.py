@@ -1,0 +1,93 @@
+"""The scene around the tree: the arm, the targets as the world has them and as the agent
+remembers them, the step's goal, the TCP path, the anchor and its wrist frame."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import viser
+from numpy.typing import NDArray
+
+from alp3d_core.events import RealFrame
+from alp3d_core.geometry import mat_to_quat
+from alp3d_core.robot import TARGET_RGBA, E3Scene
+from alp3d_viz.colors import GOLD
+from alp3d_viz.live.robot_view import LiveRobot
+
+__all__ = ["WorldView"]
+
+_GL_TO_CV = np.diag([1.0, -1.0, -1.0])  # OpenGL camera axes -> viser's OpenCV frustum axes
+
+
+def _wxyz(R: NDArray[np.float64]) -> tuple[float, float, float, float]:
+    q = mat_to_quat(R)
+    return (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
+
+
+class WorldView:
+    """Draws the world part of the scene from the view state's episode facts."""
+
+    def __init__(self, server: viser.ViserServer, scene: E3Scene) -> None:
+        self.server, self.scene = server, scene
+        self.robot = LiveRobot(server, scene)
+        self._build_static()
+
+    def _build_static(self) -> None:
+        sc = self.server.scene
+        sc.add_grid("/grid", width=2.0, height=2.0, cell_size=0.1, section_size=0.5,
+                    position=(0.4, 0.0, 0.0005))
+        lo, hi = np.array(self.scene.config.target_box_min), np.array(
+            self.scene.config.target_box_max)
+        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                            for z in (lo[2], hi[2])])
+        edges = [(a, b) for a in range(8) for b in range(a + 1, 8)
+                 if bin(a ^ b).count("1") == 1]
+        sc.add_line_segments("/workspace/target_box", np.array([[corners[a], corners[b]]
+                                                              for a, b in edges], np.float32),
+                             (120, 120, 120), thickness=1.0, thickness_units="screen")
+
+    def draw(self, ep: Any, frames: dict[str, RealFrame]) -> None:
+        """Pose the arm and redraw targets, memory, goal, path and anchor."""
+        sc = self.server.scene
+        self.robot.pose(ep.q_measured if ep.q_measured is not None else self.scene.home_q)
+        if ep.targets is not None:
+            for i, lab in enumerate(ep.labels):
+                rgba = TARGET_RGBA[lab]
+                color = (int(255 * rgba[0]), int(255 * rgba[1]), int(255 * rgba[2]))
+                occluded = lab in ep.occluded
+                sc.add_icosphere(f"/targets/{lab}", radius=self.scene.config.target_radius_m,
+                                 color=color, position=tuple(ep.targets[i]),
+                                 opacity=0.25 if occluded else 1.0)
+                sc.add_label(f"/targets/{lab}/label", f"{lab} (occluded)" if occluded else lab,
+                             position=(0.0, 0.0, 0.035))
+        for lab, pos in ep.remembered.items():
+            sc.add_icosphere(f"/memory/{lab}", radius=0.006, color=(255, 255, 255),
+                             position=tuple(pos), opacity=0.8)
+        if ep.goal_true is not None:
+            arms = 0.03 * np.eye(3)
+            cross = np.stack([ep.goal_true - arms, ep.goal_true + arms], axis=1).astype(
+                np.float32)
+            sc.add_line_segments("/goal", cross, (230, 30, 30), thickness=4.0,
+                                 thickness_units="screen")
+        if len(ep.trajectory) > 1:
+            pts = np.array([p for p, _, _ in ep.trajectory])
+            mem = np.array([m for _, _, m in ep.trajectory[1:]])
+            seg = np.stack([pts[:-1], pts[1:]], axis=1).astype(np.float32)
+            colors = np.where(mem[:, None, None], np.array(GOLD, np.uint8),
+                              np.array((20, 160, 180), np.uint8))
+            sc.add_line_segments("/trajectory", seg, np.broadcast_to(colors, seg.shape).copy(),
+                                 thickness=3.0, thickness_units="screen")
+        if ep.anchor_c2w is not None:
+            c2w = ep.anchor_c2w
+            sc.add_frame("/anchor", axes_length=0.06, axes_radius=0.003,
+                         wxyz=_wxyz(c2w[:3, :3]), position=tuple(c2w[:3, 3]))
+        wrist = frames.get("wrist")
+        if wrist is not None and wrist.rgb is not None:
+            c2w = wrist.c2w
+            h, w = wrist.rgb.shape[:2]
+            sc.add_camera_frustum("/anchor_frustum", fov=math.radians(
+                self.scene.config.wrist_fovy_deg), aspect=w / h, scale=0.04, image=wrist.rgb,
+                wxyz=_wxyz(c2w[:3, :3] @ _GL_TO_CV), position=tuple(c2w[:3, 3]),
+                color=GOLD)

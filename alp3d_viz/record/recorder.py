@@ -1,0 +1,64 @@
+"""Recording episodes to a rerun ``.rrd`` file, and finding rerun's viewer to replay one."""
+
+from __future__ import annotations
+
+import shutil
+import sys
+from pathlib import Path
+
+import rerun as rr
+from tqdm import tqdm
+
+from alp3d_core.config import AgentConfig
+from alp3d_core.e3 import STEPS, EpisodeResult, EpisodeRunner
+from alp3d_core.errors import Alp3dError
+from alp3d_viz.record.rerun_sink import RerunSink
+
+__all__ = ["record_episodes", "rerun_binary", "web_viewer_url"]
+
+
+def record_episodes(config: AgentConfig, *, seed: int, episodes: list[int], out: Path,
+                    frames: bool = True, imagined_every: int = 1,
+                    progress: bool = True) -> list[EpisodeResult]:
+    """Run and record episodes into one .rrd; returns their results. Interrupted runs keep
+    every complete step (the sink flushes at each step end)."""
+    rec = rr.RecordingStream("alp3d", recording_id=f"{config.variant}-seed{seed}-"
+                             f"{'-'.join(map(str, episodes))}")
+    rec.set_log_time_enabled(False)  # the file is then a function of the run alone
+    rec.save(str(out))
+    sink = RerunSink(rec, frames=frames, imagined_every=imagined_every)
+    results = []
+    bar = tqdm(total=len(episodes) * len(STEPS), unit="step", disable=not progress,
+               dynamic_ncols=True)
+    try:
+        for ep in episodes:
+            bar.set_description(f"{config.variant} seed {seed} episode {ep}")
+            runner = EpisodeRunner(config, seed, ep, sinks=[sink])
+            gen = runner.iter_episode(fine=False)
+            while True:
+                try:
+                    point = next(gen)
+                except StopIteration as stop:
+                    results.append(stop.value)
+                    break
+                if point == "step":
+                    bar.update(1)
+    finally:
+        bar.close()
+        sink.close()
+    return results
+
+
+def rerun_binary() -> str:
+    """The path of rerun's viewer, or a clear error when it is not installed."""
+    here = Path(sys.executable).parent / "rerun"
+    found = str(here) if here.exists() else shutil.which("rerun")
+    if not found:
+        raise Alp3dError("the `rerun` viewer is not installed; pip install 'rerun-sdk==0.41.*'")
+    return found
+
+
+def web_viewer_url(web_port: int, grpc_port: int) -> str:
+    """The address at which rerun's web viewer shows the file it serves."""
+    return (f"http://127.0.0.1:{web_port}/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A{grpc_port}"
+            "%2Fproxy")

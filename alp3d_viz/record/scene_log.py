@@ -1,0 +1,110 @@
+"""What a recording draws: the robot, the search tree, and the layout of rerun's viewer."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from alp3d_core.events import ActionChosen
+from alp3d_core.planning import TreeSnapshot
+from alp3d_core.robot import E3Scene
+from alp3d_viz.colors import GOLD, q_colors
+
+__all__ = ["blueprint", "log_body_poses", "log_robot_meshes", "log_tree", "rgb255"]
+
+_ROBOT_BODIES = ("link0", "link1", "link2", "link3", "link4", "link5", "link6", "link7", "hand",
+                 "left_finger", "right_finger")
+
+
+def blueprint() -> rrb.Blueprint:
+    """3D view beside the camera images, time series and the text log."""
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(origin="world", name="scene and search tree"),
+            rrb.Vertical(
+                rrb.Horizontal(
+                    rrb.Spatial2DView(origin="world/anchor/camera", name="wrist (anchor)"),
+                    rrb.Spatial2DView(origin="cameras/workspace", name="workspace"),
+                    rrb.Spatial2DView(origin="imagined", name="imagined"),
+                ),
+                rrb.TimeSeriesView(origin="metrics/task", name="task"),
+                rrb.TimeSeriesView(origin="metrics/planner", name="planner"),
+                rrb.TextLogView(origin="log", name="events"),
+            ),
+            column_shares=[3, 2],
+        ),
+        collapse_panels=True,
+    )
+
+
+def rgb255(rgba: tuple[float, ...]) -> list[int]:
+    """0-1 RGBA to 0-255 RGB."""
+    return [int(255 * c) for c in rgba[:3]]
+
+
+def log_robot_meshes(rec: rr.RecordingStream, scene: E3Scene) -> None:
+    """The arm's collision meshes, once per recording (static), one entity per body."""
+    m = scene.model
+    for name in _ROBOT_BODIES:
+        b = m.body(name).id
+        verts, faces, colors, offset = [], [], [], 0
+        for g in range(m.ngeom):
+            # Collision meshes: a few thousand triangles for the whole arm, where the
+            # visual ones have 136k (megabytes in every recording).
+            if m.geom_bodyid[g] != b or m.geom_group[g] != 3 or \
+                    m.geom_type[g] != mujoco.mjtGeom.mjGEOM_MESH:
+                continue
+            mid = m.geom_dataid[g]
+            va, vn = m.mesh_vertadr[mid], m.mesh_vertnum[mid]
+            fa, fn = m.mesh_faceadr[mid], m.mesh_facenum[mid]
+            R = np.zeros(9)
+            mujoco.mju_quat2Mat(R, m.geom_quat[g])
+            v = m.mesh_vert[va:va + vn] @ R.reshape(3, 3).T + m.geom_pos[g]
+            dark = name in ("hand", "left_finger", "right_finger")
+            rgba = (0.3, 0.3, 0.3, 1.0) if dark else (0.92, 0.92, 0.94, 1.0)
+            verts.append(v)
+            faces.append(m.mesh_face[fa:fa + fn] + offset)
+            colors.append(np.tile(np.array(rgb255(tuple(rgba)), np.uint8), (vn, 1)))
+            offset += vn
+        if verts:
+            rec.log(f"world/robot/{name}/mesh", rr.Mesh3D(
+                vertex_positions=np.concatenate(verts).astype(np.float32),
+                triangle_indices=np.concatenate(faces).astype(np.uint32),
+                vertex_colors=np.concatenate(colors)), static=True)
+
+
+def log_body_poses(rec: rr.RecordingStream, scene: E3Scene, data: mujoco.MjData,
+                   q: np.ndarray) -> None:
+    """Every robot body's pose at arm configuration ``q`` (7,) (``data`` is scratch)."""
+    data.qpos[scene.qpos_adr] = q
+    mujoco.mj_kinematics(scene.model, data)
+    d = data
+    for name in _ROBOT_BODIES:
+        b = scene.model.body(name).id
+        rec.log(f"world/robot/{name}", rr.Transform3D(
+            translation=d.xpos[b].copy(), mat3x3=d.xmat[b].reshape(3, 3).copy()))
+
+
+def log_tree(rec: rr.RecordingStream, snap: TreeSnapshot, choice: ActionChosen | None) -> None:
+    """The live tree: nodes coloured by Q and sized by visits, edges, the chosen action."""
+    if choice is not None and choice.chosen >= 0 and choice.root >= 0 \
+            and choice.chosen < snap.size:
+        rec.log("world/tree/chosen", rr.LineStrips3D(
+            [[snap.tcp[choice.root], snap.tcp[choice.chosen]]], radii=0.003, colors=[GOLD]))
+    ids = np.nonzero(snap.alive)[0]
+    q = snap.q_value[ids]
+    finite = q[np.isfinite(q)]
+    lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+    rec.log("world/tree/nodes", rr.Points3D(
+        snap.tcp[ids], colors=q_colors(q, lo, hi),
+        radii=(0.004 + 0.002 * np.log1p(snap.visits[ids])).astype(np.float32),
+        labels=[str(i) for i in ids]))
+    kids = ids[snap.parent[ids] >= 0]
+    kids = kids[snap.alive[snap.parent[kids]]]
+    strips = np.stack([snap.tcp[snap.parent[kids]], snap.tcp[kids]], axis=1)
+    rec.log("world/tree/edges", rr.LineStrips3D(
+        strips.astype(np.float32),
+        radii=(0.0008 + 0.0006 * np.log1p(snap.visits[kids])).astype(np.float32),
+        colors=[200, 200, 200]))
