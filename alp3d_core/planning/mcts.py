@@ -47,8 +47,8 @@ from alp3d_core.planning.selection import (
     Rule,
     choose_child,
     is_zero_action,
+    make_selector,
     root_table,
-    select_child,
 )
 from alp3d_core.planning.tree import NO_PARENT, Tree, TreeSnapshot
 from alp3d_core.robot.bridge import KinematicBridge
@@ -105,6 +105,7 @@ class MCTSPlanner:
         self.rng = rng
         self.emitter = emitter if emitter is not None and emitter.active else None
         self.tree = Tree()
+        self._select = make_selector(self.tree, config.exploration_c, config.f3_max_backup)
         self.goal: Goal | None = None
         self.cycle = 0
         self.simulations_total = 0
@@ -120,6 +121,7 @@ class MCTSPlanner:
         """A fresh tree whose root is the measured configuration q0 (7,)."""
         self._send_backups()
         self.tree = Tree()
+        self._select = make_selector(self.tree, self._c, self.config.f3_max_backup)
         c2w, tcp = self.bridge.c2w_tcp(np.asarray(q0, dtype=np.float64))
         score = self._score_poses(c2w[None], [0])[0] if self.goal is not None else 0.0
         self.tree.add_nodes(NO_PARENT, 0, self.cycle, np.asarray(q0)[None], np.zeros((1, 7)),
@@ -189,9 +191,7 @@ class MCTSPlanner:
         """Run one simulation: select (UCB1), expand, evaluate, back up."""
         t = self.tree
         visits, num_children, depth, score = t.visits, t.num_children, t.depth, t.score
-        use_max = self.config.f3_max_backup
-        c = self._c
-        horizon = self.config.depth
+        select, horizon = self._select, self.config.depth
         node = t.root
         path = [node]
         while True:
@@ -201,7 +201,7 @@ class MCTSPlanner:
                     path.append(node)
                 value = score[node]
                 break
-            node = select_child(t, node, c, use_max)
+            node = select(node)
             path.append(node)
             if visits[node] == 0:
                 value = score[node]
@@ -289,8 +289,8 @@ class MCTSPlanner:
 
     def reconfigure(self, config: MCTSConfig) -> None:
         """Use new settings from the next planning cycle on; the tree is kept."""
-        self.config = config
-        self._c = config.exploration_c
+        self.config, self._c = config, config.exploration_c
+        self._select = make_selector(self.tree, self._c, config.f3_max_backup)
 
     def _choose(self) -> Decision:
         t, cfg = self.tree, self.config

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import enum
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,7 +18,7 @@ from numpy.typing import NDArray
 from alp3d_core.planning.tree import Tree
 
 __all__ = ["RULE_TEXT", "Decision", "RootTable", "Rule", "choose_child", "exploration",
-           "is_zero_action", "root_table", "select_child"]
+           "is_zero_action", "make_selector", "root_table", "select_child"]
 
 F64 = NDArray[np.float64]
 
@@ -69,28 +70,40 @@ def exploration(c: float, parent_visits: int, visits: int) -> float:
     return c * math.sqrt(log_n / visits)
 
 
-def select_child(tree: Tree, node: int, c: float, max_backup: bool) -> int:
-    """The child of ``node`` a simulation descends to: the first unvisited child, else the
-    one of highest ``Q + exploration`` (ties to the lower id). ``node`` must have children.
+def make_selector(tree: Tree, c: float, max_backup: bool) -> Callable[[int], int]:
+    """UCB1 selection over ``tree``: a function from a node with children to the child a
+    simulation descends to, the first unvisited child, else the one of highest
+    ``Q + exploration`` (ties to the lower id).
 
-    The planner calls this once per level of every simulation, so the term of
-    :func:`exploration` is written out here rather than called per child.
+    The planner calls it once per level of every simulation, so it binds the tree's lists
+    once and writes the term of :func:`exploration` out rather than calling it per child.
+    Build a new one when the tree object, ``c`` or ``max_backup`` change.
     """
-    visits = tree.visits
-    nv = visits[node]
-    log_n = math.log(nv) if nv > 1 else 0.0
-    max_value, value_sum = tree.max_value, tree.value_sum
-    best, best_u = -1, -math.inf
-    fc = tree.first_child[node]
-    for j in range(fc, fc + tree.num_children[node]):
-        vj = visits[j]
-        if vj == 0:
-            return j
-        qj = max_value[j] if max_backup else value_sum[j] / vj
-        u = qj + c * math.sqrt(log_n / vj)
-        if u > best_u:
-            best_u, best = u, j
-    return best
+    visits, max_value, value_sum = tree.visits, tree.max_value, tree.value_sum
+    first_child, num_children = tree.first_child, tree.num_children
+    log, sqrt, neg_inf = math.log, math.sqrt, -math.inf
+
+    def select(node: int) -> int:
+        nv = visits[node]
+        log_n = log(nv) if nv > 1 else 0.0
+        best, best_u = -1, neg_inf
+        fc = first_child[node]
+        for j in range(fc, fc + num_children[node]):
+            vj = visits[j]
+            if vj == 0:
+                return j
+            qj = max_value[j] if max_backup else value_sum[j] / vj
+            u = qj + c * sqrt(log_n / vj)
+            if u > best_u:
+                best_u, best = u, j
+        return best
+
+    return select
+
+
+def select_child(tree: Tree, node: int, c: float, max_backup: bool) -> int:
+    """The child of ``node`` a simulation descends to (see :func:`make_selector`)."""
+    return make_selector(tree, c, max_backup)(node)
 
 
 @dataclass(frozen=True, slots=True)
