@@ -30,7 +30,8 @@ def _cmd_live(a: argparse.Namespace) -> int:
                          "add --expose to mean it")
     cfg = agent_config_from_args(a, variant=a.variant)
     app = LiveApp(cfg, host=a.host, port=a.port, seed=a.seed, episode=a.episode,
-                  results=a.results, speed=a.speed, start_playing=not a.paused)
+                  results=a.results, speed=a.speed, start_playing=a.play,
+                  first_cycle=not a.paused and not a.play, detailed_robot=a.detailed_robot)
     print(f"alp3d live: open {app.url}  (Ctrl-C to stop)", flush=True)
     serve(app)
     return 0
@@ -128,8 +129,14 @@ def register(sub: Any) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--episode", type=int, default=0)
     p.add_argument("--results", help="an E3 results file: browse and replay its failures")
-    p.add_argument("--speed", type=float, default=2.0, help="physical actions per second")
-    p.add_argument("--paused", action="store_true", help="start paused")
+    p.add_argument("--speed", type=float, default=1.0,
+                   help="physical actions per second while playing (0: as fast as possible)")
+    start = p.add_mutually_exclusive_group()
+    start.add_argument("--paused", action="store_true",
+                       help="start paused before the first planning cycle (default: after it)")
+    start.add_argument("--play", action="store_true", help="start playing at once")
+    p.add_argument("--detailed-robot", action="store_true",
+                   help="draw the arm's visual meshes (136k triangles: fluid only with a GPU)")
     add_agent_arguments(p)
     p.set_defaults(func=_cmd_live)
     r = sub.add_parser("record", help="record E3 episodes to a rerun .rrd file")

@@ -17,6 +17,7 @@ from alp3d_core.robot import KinematicBridge
 from alp3d_core.world_models import GeometricOracle, MuJoCoWorldModel, render_batch
 from alp3d_core.world_models.latent import load_latent_world_model
 from alp3d_viz.bench.live import viser_ratio
+from alp3d_viz.bench.live_updates import live_updates
 from alp3d_viz.bench.measure import (
     machine,
     make_planner,
@@ -125,6 +126,8 @@ def run_bench(*, quick: bool = False, progress: Callable[[str], None] = print) -
     r["sink_ratio_viser"] = info.get("wall_ratio")
     r["planning_ratio_viser"] = ratio
     r["viser_detail"] = info
+    progress("live updates")
+    r.update(live_updates(quick))
 
     progress("E3")
     configs = variant_configs(AgentConfig(), DEFAULT_VARIANTS)

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 import viser
+from numpy.typing import NDArray
 
 from alp3d_core.config import AgentConfig
 from alp3d_core.errors import Alp3dError
@@ -22,16 +23,36 @@ from alp3d_core.planning import TreeSnapshot
 from alp3d_core.robot import E3Scene, build_scene
 from alp3d_viz.colors import legend_html
 from alp3d_viz.figures import success_chart
-from alp3d_viz.live.failures import failure_label, load_failures
+from alp3d_viz.live.failures import load_failures
 from alp3d_viz.live.inspector import Inspector, build_inspect_tab
-from alp3d_viz.live.panels import build_planner_tab, build_run_tab
-from alp3d_viz.live.tables import steps_markdown, why_markdown
+from alp3d_viz.live.panels import build_failures_tab, build_planner_tab, build_run_tab
+from alp3d_viz.live.tables import status_text, steps_markdown, why_markdown
 from alp3d_viz.live.tree_view import TreeOptions, TreeView
-from alp3d_viz.live.view_state import BREAKPOINTS, ViewState
+from alp3d_viz.live.view_state import ViewState
 from alp3d_viz.live.world_view import WorldView
 from alp3d_viz.session import PlannerSession, Session
 
-__all__ = ["LiveApp", "check_port_free", "serve"]
+__all__ = ["LiveApp", "check_port_free", "frame_camera", "serve"]
+
+_VIEW_DIRECTION = np.array([0.75, -0.6, 0.45])  # from the workspace towards the camera
+
+
+def _target_box(scene: E3Scene) -> NDArray[np.float64]:
+    """(2, 3): two opposite corners of the box targets are drawn in."""
+    return np.array([scene.config.target_box_min, scene.config.target_box_max])
+
+
+def frame_camera(points: NDArray[np.float64], fov_rad: float = 1.3
+                 ) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """(camera position, look-at) that frame ``points`` (N, 3) from the front right, above."""
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    centre = (lo + hi) / 2
+    radius = max(0.15, float(np.linalg.norm(hi - lo)) / 2)
+    d = _VIEW_DIRECTION / np.linalg.norm(_VIEW_DIRECTION)
+    eye = centre + d * radius / np.sin(fov_rad / 2) * 1.3
+    return (float(eye[0]), float(eye[1]), float(eye[2])), (float(centre[0]),
+                                                           float(centre[1]),
+                                                           float(centre[2]))
 
 
 def check_port_free(host: str, port: int) -> None:
@@ -49,9 +70,12 @@ class LiveApp:
 
     def __init__(self, config: AgentConfig, *, host: str = "127.0.0.1", port: int = 8080,
                  seed: int = 0, episode: int = 0, results: str | None = None,
-                 speed: float = 2.0, start_playing: bool = True,
-                 session: Session | None = None) -> None:
-        """``session``: drive this session (e.g. a recording) instead of a live planner."""
+                 speed: float = 1.0, start_playing: bool = True, first_cycle: bool = False,
+                 detailed_robot: bool = False, session: Session | None = None) -> None:
+        """``session``: drive this session (e.g. a recording) instead of a live planner.
+        ``first_cycle``: run one planning cycle, then pause (the default of ``alp3d live``),
+        so the first view has a tree to look at. ``detailed_robot``: the arm's visual meshes
+        (needs a GPU in the browser; the default collision meshes stay fluid without one)."""
         self.failures: list[dict[str, Any]] = []
         self.failure_configs: dict[str, AgentConfig] = {}
         if results is not None:
@@ -61,23 +85,33 @@ class LiveApp:
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
         self.server.gui.configure_theme(control_width="large", dark_mode=False)
         self.server.scene.set_up_direction("+z")
-        self.server.initial_camera.position = (1.6, -1.3, 1.1)
-        self.server.initial_camera.look_at = (0.4, 0.0, 0.3)
+        # Shadows are the largest cost of a frame in software WebGL (no GPU): seconds per
+        # change of the scene.
+        self.server.scene.configure_default_lights(cast_shadow=False)
+        position, look_at = frame_camera(_target_box(self.scene))
+        self.server.initial_camera.position = position
+        self.server.initial_camera.look_at = look_at
         self.url = f"http://{host}:{self.server.get_port()}"
+        self._wake = threading.Event()
         self.view = ViewState(on_break=self.session_pause)
         self.recorded = session is not None
         if session is None:
-            session = PlannerSession(config, seed=seed, episode=episode, sinks=[self.view])
+            session = PlannerSession(config, seed=seed, episode=episode, sinks=[self.view],
+                                     on_point=self._wake.set)
         else:
             session.attach(self.view, reset=self.view.reset)
         self.session: Session = session
-        self.session.set_speed(speed)
-        self.world = WorldView(self.server, self.scene)
+        self._speed = min(20.0, max(0.0, speed))
+        self.session.set_speed(self._speed)
+        self.world = WorldView(self.server, self.scene, detailed_robot=detailed_robot)
         self.tree = TreeView(self.server, on_pick=self.select_node)
         self.options = TreeOptions()
         self._snap: TreeSnapshot | None = None
+        self._episode: Any = None  # the view state's episode last drawn
+        self._synced = (self.session.seed, self.session.episode)
         self._drawn = (-1, -1)
         self._chart_rows: dict[str, list[float]] = {}
+        self._shown_frames: dict[str, Any] = {}
         self._stop = threading.Event()
         self._draw_lock = threading.Lock()
         self._build_gui()
@@ -85,23 +119,30 @@ class LiveApp:
             self.session.restart(seed=seed, episode=episode)
         if start_playing:
             self.session.play()
+        elif first_cycle:
+            self.session.step("cycle")
         self._thread = threading.Thread(target=self._draw_loop, name="alp3d-draw", daemon=True)
         self._thread.start()
 
-    # -- GUI ------------------------------------------------------------------------------------
     def _build_gui(self) -> None:
         gui = self.server.gui
         gui.add_markdown("**alp3d** · 3D-Anchored Lookahead Planning")
         self.status_md = gui.add_markdown("starting…")
         tabs = gui.add_tab_group()
+        self.progress = gui.add_progress_bar(0.0, visible=False)
         with tabs.add_tab("Run"):
-            self.run_tab = build_run_tab(gui, self.session)
+            self.run_tab = build_run_tab(gui, self.session, self._speed)
+            self.run_tab.stop.on_click(lambda _e: self._stop_cycle())
+            self.run_tab.frame.on_click(lambda e: self.frame_tree(e.client))
         with tabs.add_tab("Planner"):
             self.planner_tab = build_planner_tab(gui, self.session, self._apply_settings)
         with tabs.add_tab("Inspect"):
             self.inspect_tab = build_inspect_tab(gui)
-            for h in (self.inspect_tab.min_visits, self.inspect_tab.whole_tree):
+            for h in (self.inspect_tab.min_visits, self.inspect_tab.max_depth,
+                      self.inspect_tab.whole_tree):
                 h.on_update(lambda _e: self._options_changed())
+            self.inspect_tab.find.on_click(
+                lambda _e: self.select_node(int(self.inspect_tab.find_id.value)))
         self.inspector = Inspector(self.server, self.scene, self.inspect_tab, self.session,
                                    self.view)
         with tabs.add_tab("Why"):
@@ -111,25 +152,9 @@ class LiveApp:
             self.chart_img = gui.add_image(np.full((10, 10, 3), 255, np.uint8),
                                            label="per-step success this session")
         with tabs.add_tab("Failures"):
-            self._build_failures_tab(gui)
+            self.break_boxes = build_failures_tab(gui, self.view.breakpoints, self.failures,
+                                                  self.replay_failure)
 
-    def _build_failures_tab(self, gui: Any) -> None:
-        self.break_boxes = {}
-        for key, text in BREAKPOINTS.items():
-            box = gui.add_checkbox(f"pause when {text}", False)
-            box.on_update(lambda _e, k=key, b=box: self.view.breakpoints.__setitem__(
-                k, bool(b.value)))
-            self.break_boxes[key] = box
-        if self.failures:
-            labels = [failure_label(i, f) for i, f in enumerate(self.failures)]
-            self.in_failure = gui.add_dropdown("failed step", labels, initial_value=labels[0])
-            replay = gui.add_button("Replay it (pauses at the start of the step)")
-            replay.on_click(lambda _e: self.replay_failure(labels.index(self.in_failure.value)))
-        else:
-            gui.add_markdown("Start with `alp3d live --results r.json` (from `alp3d e3 "
-                             "--out r.json`) to browse its failed steps here.")
-
-    # -- commands -------------------------------------------------------------------------------
     def _apply_settings(self) -> None:
         tab = self.planner_tab
         try:
@@ -137,8 +162,8 @@ class LiveApp:
         except Alp3dError as exc:
             tab.message.content = f"not applied: {exc}"
             return
-        self.session.configure(new, seed=int(tab.seed.value), episode=int(tab.episode.value))
-        tab.message.content = "applied"
+        tab.message.content = self.session.configure(new, seed=int(tab.seed.value),
+                                                     episode=int(tab.episode.value))
 
     def replay_failure(self, index: int) -> None:
         """Replay a failed case exactly, paused at the start of its failing step."""
@@ -156,10 +181,29 @@ class LiveApp:
         """Pause the session (a breakpoint fired)."""
         self.session.pause(reason)
 
+    def _stop_cycle(self) -> None:
+        st = self.session.status()
+        where = (f"in cycle {st.cycles + 1} after {st.cycle_simulations} of {st.budget} "
+                 "simulations" if st.planning else f"after {st.last_point}")
+        self.session.pause(f"stopped {where}")
+
     def _options_changed(self) -> None:
+        depth = int(self.inspect_tab.max_depth.value)
         self.options = TreeOptions(min_visits=int(self.inspect_tab.min_visits.value),
-                                   whole_tree=bool(self.inspect_tab.whole_tree.value))
+                                   whole_tree=bool(self.inspect_tab.whole_tree.value),
+                                   max_depth=depth if depth > 0 else None)
         self._drawn = (-1, -1)
+
+    def frame_tree(self, client: viser.ClientHandle | None = None) -> None:
+        """Point the camera(s) at the target box and the live tree."""
+        pts = _target_box(self.scene)
+        snap = self._snap
+        if snap is not None:
+            pts = np.vstack([pts, snap.tcp[snap.alive]])
+        position, look_at = frame_camera(pts)
+        for c in [client] if client is not None else self.server.get_clients().values():
+            with c.atomic():
+                c.camera.position, c.camera.look_at = position, look_at
 
     def select_node(self, node: int) -> None:
         """Show everything about one node of the latest snapshot."""
@@ -171,11 +215,16 @@ class LiveApp:
         """The node the inspector shows."""
         return self.inspector.selected
 
-    # -- drawing --------------------------------------------------------------------------------
     def _draw_loop(self) -> None:
         # A few redraws a second while paused or stepping; while playing, two per second
         # are enough to follow and leave the interpreter to the planner.
-        while not self._stop.wait(0.5 if self.session.status().playing else 0.12):
+        while not self._stop.is_set():
+            # Wakes at once when the session reaches a pause point, else a few times a second
+            # for progress.
+            if self._wake.wait(0.5 if self.session.status().playing else 0.12):
+                self._wake.clear()
+            if self._stop.is_set():
+                return
             try:
                 self.redraw()
             except Exception as exc:
@@ -191,6 +240,8 @@ class LiveApp:
                 return
             self._drawn = (serial, version)
             with self.server.atomic():
+                if ep is not self._episode:
+                    self._new_episode(ep)
                 self.world.draw(ep, frames)
                 self._draw_cameras(frames)
                 if snap is not None:
@@ -198,26 +249,52 @@ class LiveApp:
                     choice = ep.last_choice
                     chosen = choice.chosen if choice is not None and choice.root == snap.root \
                         else None
-                    self.tree.draw(snap, self.options, chosen)
+                    self.tree.draw(snap, self.options, chosen, self.inspector.selected)
+                    self.inspector.revalidate(snap)
                     self.inspect_tab.legend.content = legend_html(*self.tree.q_range,
                                                                   title="Q (viridis)")
                 self._draw_tables(ep)
+                self._sync_planner_tab()
             self._status(snap)
 
+    def _new_episode(self, ep: Any) -> None:
+        """A new (or restarted) episode: nothing of the old one stays drawn. Another episode
+        key means another tree, whose node ids mean other nodes: the selection goes; the same
+        key (a restart, a recording replayed) keeps it while the node exists."""
+        had, old = self.inspector.selected, self._episode
+        self._episode = ep
+        self._snap = None
+        self.tree.reset()
+        self.world.reset()
+        if had is not None and (old is None or old.key != ep.key):
+            self.inspector.clear(f"node {had} belonged to the previous episode's tree; click "
+                                 "a node of this one")
+
+    def _sync_planner_tab(self) -> None:
+        """The Planner tab's seed and episode follow the running episode."""
+        now = (self.session.seed, self.session.episode)
+        if now != self._synced:
+            self._synced = now
+            self.planner_tab.seed.value = now[0]  # type: ignore[misc]
+            self.planner_tab.episode.value = now[1]  # type: ignore[misc]
+
     def _draw_cameras(self, frames: dict[str, Any]) -> None:
+        """Send a camera image only when a new frame arrived."""
         for name, img in (("wrist", self.run_tab.wrist_img),
                           ("workspace", self.run_tab.workspace_img)):
             f = frames.get(name)
-            if f is not None and f.rgb is not None:
+            if f is not None and f.rgb is not None and f is not self._shown_frames.get(name):
+                self._shown_frames[name] = f
                 img.image = f.rgb
 
     def _status(self, snap: TreeSnapshot | None) -> None:
         st = self.session.status()
-        state = "playing" if st.playing else f"paused ({st.paused_reason or 'paused'})"
-        nodes = int(snap.alive.sum()) if snap is not None else 0
-        self.status_md.content = (
-            f"{state} · **{st.variant}** seed {st.seed} episode {st.episode} · step {st.step}/5 "
-            f"· {st.cycles} cycles, {st.simulations} simulations · tree {nodes} nodes")
+        self.status_md.content = status_text(st, snap)
+        show = st.planning and st.running and st.budget > 0
+        self.progress.visible = show
+        if show:
+            self.progress.value = min(  # type: ignore[misc]
+                100.0, 100.0 * st.cycle_simulations / st.budget)
 
     def _draw_tables(self, ep: Any) -> None:
         if ep.last_choice is not None:
@@ -231,6 +308,7 @@ class LiveApp:
     def close(self) -> None:
         """Stop drawing, planning and serving."""
         self._stop.set()
+        self._wake.set()
         self._thread.join(timeout=5)
         self.session.close()
         self.server.stop()

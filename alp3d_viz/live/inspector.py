@@ -38,7 +38,10 @@ class InspectTab:
     nearest: viser.GuiImageHandle
     legend: viser.GuiHtmlHandle
     min_visits: viser.GuiSliderHandle[int]
+    max_depth: viser.GuiSliderHandle[int]
     whole_tree: viser.GuiCheckboxHandle
+    find_id: viser.GuiNumberHandle[int]
+    find: viser.GuiButtonHandle
 
 
 def build_inspect_tab(gui: Any) -> InspectTab:
@@ -50,7 +53,10 @@ def build_inspect_tab(gui: Any) -> InspectTab:
         nearest=gui.add_image(blank, label="nearest real frame (latent lookup)", visible=False),
         legend=gui.add_html(legend_html(0.0, 1.0)),
         min_visits=gui.add_slider("hide nodes with fewer visits than", 0, 50, 1, 0),
-        whole_tree=gui.add_checkbox("whole persistent tree (off: this cycle)", True))
+        max_depth=gui.add_slider("deepest level shown (0: all)", 0, 8, 1, 0),
+        whole_tree=gui.add_checkbox("whole persistent tree (off: this cycle)", True),
+        find_id=gui.add_number("node id", 0, min=0, step=1),
+        find=gui.add_button("Show this node"))
 
 
 class Inspector:
@@ -65,9 +71,31 @@ class Inspector:
         self._imagine = MuJoCoWorldModel(scene, hw=scene.config.wrist_hw)
         self.selected: int | None = None
 
+    def clear(self, message: str) -> None:
+        """Show nothing selected, with ``message`` saying why."""
+        self.selected = None
+        self.tab.text.content = message
+        self.tab.imagined.image = np.zeros((120, 160, 3), np.uint8)
+        self.tab.nearest.visible = False
+        self.ghost.hide()
+        self.server.scene.add_frame("/inspect/selected", show_axes=False)
+
+    def revalidate(self, snap: TreeSnapshot) -> None:
+        """After the tree changed: refresh the selected node, or say it is gone."""
+        node = self.selected
+        if node is None:
+            return
+        if node < snap.size and snap.alive[node]:
+            self.show(snap, node)
+        else:
+            self.clear(f"node {node} is not in the current tree any more (the root moved past "
+                       "it, or the episode restarted); click a node of the current tree")
+
     def show(self, snap: TreeSnapshot, node: int) -> None:
         """Show ``node`` of ``snap``."""
-        if node >= snap.size:
+        if node >= snap.size or not snap.alive[node]:
+            self.clear(f"node {node} is not in the current tree (it has {snap.size} node "
+                       "ids; the live ones are drawn)")
             return
         self.selected = node
         _, ep, _ = self.view.read()

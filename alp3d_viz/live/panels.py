@@ -11,9 +11,11 @@ import numpy as np
 import viser
 
 from alp3d_core.config import SCORERS, VARIANTS, WORLD_MODELS, AgentConfig
+from alp3d_viz.live.failures import failure_label
+from alp3d_viz.live.view_state import BREAKPOINTS
 from alp3d_viz.session import GRANULARITIES, Rewindable, Session
 
-__all__ = ["PlannerTab", "RunTab", "build_planner_tab", "build_run_tab"]
+__all__ = ["PlannerTab", "RunTab", "build_failures_tab", "build_planner_tab", "build_run_tab"]
 
 _STEP_LABELS = {"simulation": "Step one simulation", "cycle": "Step one planning cycle",
                 "action": "Step one physical action", "step": "Step one E3 step",
@@ -25,25 +27,30 @@ class RunTab:
     """The Run tab: play, pause, step at every granularity, speed, restart, the cameras."""
 
     steps: dict[str, viser.GuiButtonHandle]
+    stop: viser.GuiButtonHandle
+    frame: viser.GuiButtonHandle
     speed: viser.GuiSliderHandle[float]
     workspace_img: viser.GuiImageHandle
     wrist_img: viser.GuiImageHandle
 
 
-def build_run_tab(gui: Any, session: Session) -> RunTab:
-    """The Run tab's widgets, wired to ``session`` (call inside the tab's context)."""
+def build_run_tab(gui: Any, session: Session, speed_now: float) -> RunTab:
+    """The Run tab's widgets, wired to ``session`` (call inside the tab's context); the
+    speed slider starts at ``speed_now`` (actions per second)."""
     row = gui.add_button_group("", ["Play", "Pause"])
 
     @row.on_click
     def _(e: Any) -> None:
         (session.play if e.target.value == "Play" else session.pause)()
 
+    stop = gui.add_button("Stop (interrupt a running cycle)", color="red")
     steps = {}
     for granularity in GRANULARITIES:
         btn = gui.add_button(_STEP_LABELS[granularity])
         btn.on_click(lambda _e, g=granularity: session.step(g))
         steps[granularity] = btn
-    speed = gui.add_slider("Actions / s (0 = max)", 0.0, 20.0, 0.5, 4.0)
+    frame = gui.add_button("Frame the tree")
+    speed = gui.add_slider("Actions / s (0 = max)", 0.0, 20.0, 0.5, speed_now)
 
     @speed.on_update
     def _(_e: Any) -> None:
@@ -55,7 +62,7 @@ def build_run_tab(gui: Any, session: Session) -> RunTab:
         back = gui.add_button_group("Back one", ["cycle", "action", "step"])
         back.on_click(lambda e: session.step_back(e.target.value))
     blank = np.zeros((120, 160, 3), np.uint8)
-    return RunTab(steps=steps, speed=speed,
+    return RunTab(steps=steps, stop=stop, frame=frame, speed=speed,
                   workspace_img=gui.add_image(blank, label="workspace camera"),
                   wrist_img=gui.add_image(blank, label="wrist camera (anchor)"))
 
@@ -92,7 +99,7 @@ def build_planner_tab(gui: Any, session: Session, on_apply: Callable[[], None]) 
     cfg = session.config
     fields = dict(
         variant=gui.add_dropdown("variant", list(VARIANTS), initial_value=cfg.variant),
-        depth=gui.add_number("D (depth)", cfg.mcts.depth, min=1, max=6, step=1),
+        depth=gui.add_number("D (depth)", cfg.mcts.depth, min=1, max=10, step=1),
         branching=gui.add_number("B (branching)", cfg.mcts.branching, min=1, max=16, step=1),
         c=gui.add_number("c (UCB, with F4)", cfg.mcts.c, min=0.0, step=0.005),
         budget=gui.add_number("budget (simulations)", cfg.mcts.budget_sims, min=1, step=1),
@@ -109,3 +116,23 @@ def build_planner_tab(gui: Any, session: Session, on_apply: Callable[[], None]) 
     apply = gui.add_button("Apply (next planning cycle)")
     apply.on_click(lambda _e: on_apply())
     return PlannerTab(**fields, message=gui.add_markdown(""))
+
+
+def build_failures_tab(gui: Any, breakpoints: dict[str, bool], failures: list[dict[str, Any]],
+                       replay: Callable[[int], None]) -> dict[str, viser.GuiCheckboxHandle]:
+    """Breakpoint switches (they set ``breakpoints``), and the failed steps of a results file
+    with a button that replays the chosen one. Returns the switches."""
+    boxes = {}
+    for key, text in BREAKPOINTS.items():
+        box = gui.add_checkbox(f"pause when {text}", False)
+        box.on_update(lambda _e, k=key, b=box: breakpoints.__setitem__(k, bool(b.value)))
+        boxes[key] = box
+    if failures:
+        labels = [failure_label(i, f) for i, f in enumerate(failures)]
+        chosen = gui.add_dropdown("failed step", labels, initial_value=labels[0])
+        button = gui.add_button("Replay it (pauses at the start of the step)")
+        button.on_click(lambda _e: replay(labels.index(chosen.value)))
+    else:
+        gui.add_markdown("Start with `alp3d live --results r.json` (from `alp3d e3 "
+                         "--out r.json`) to browse its failed steps here.")
+    return boxes

@@ -5,11 +5,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from alp3d_core.e3.protocol import is_memory_step, step_goal_text
+from alp3d_core.e3.protocol import STEPS, is_memory_step, step_goal_text
 from alp3d_core.events import ActionChosen, StepEnded
-from alp3d_core.planning import RULE_TEXT, Rule
+from alp3d_core.planning import RULE_TEXT, Rule, TreeSnapshot
+from alp3d_viz.session import SessionStatus
 
-__all__ = ["rule_text", "steps_markdown", "why_markdown"]
+__all__ = ["rule_text", "status_text", "steps_markdown", "why_markdown"]
 
 
 def rule_text(rule: str) -> str:
@@ -42,3 +43,37 @@ def steps_markdown(steps: Sequence[StepEnded]) -> str:
                     f"{'yes' if s.success else 'FAILED'} | {s.final_distance_m * 100:.1f} | "
                     f"{s.min_distance_m * 100:.1f} | {s.actions} |")
     return "\n".join(rows)
+
+
+def status_text(st: SessionStatus, snap: TreeSnapshot | None) -> str:
+    """The status line: what runs now, and counters that say what they count."""
+    n = len(STEPS)
+    if st.planning and st.running:
+        total = f" / {st.budget}" if st.budget else ""
+        state = (f"**planning cycle {st.cycles + 1}**: {st.cycle_simulations}{total} "
+                 "simulations (Stop interrupts it)")
+    elif st.running:
+        state = "**playing**" if st.playing else "**running**"
+    elif st.finished:
+        state = "**episode finished**: press Play or Step for the next"
+    else:
+        state = f"**paused** ({st.paused_reason or 'paused'})"
+    if st.step == 0:
+        where = "before step 1"
+    else:
+        done = st.finished or st.last_point == "step"
+        where = f"step {st.step} of {n} {'done' if done else 'running'}"
+    tree = ""
+    if snap is not None:
+        alive = snap.alive
+        old = alive & (snap.created_cycle < snap.cycle)
+        old[snap.root] = False  # the root is where the arm is, not a kept prediction
+        kept = int(old.sum())
+        tree = (f", {int(alive.sum())} nodes alive, {kept} kept from earlier cycles")
+    cycle = (f"cycle {st.cycles} done, {st.cycle_simulations} simulations{tree}"
+             if st.cycles else "no planning cycle yet")
+    hint = ""
+    if not st.running and st.cycles <= 1 and not st.finished:
+        hint = "\n\nPress **Play**, or a **Step** button, to go on; click a node to inspect it."
+    return (f"{state} · {st.variant} seed {st.seed} episode {st.episode} · {where} · "
+            f"{cycle}{hint}")

@@ -1,34 +1,67 @@
-"""The search tree in 3D: nodes at their predicted TCP, coloured by Q, sized by visits.
+"""The search tree in 3D, drawn so that redraw cost follows what changed, not the tree size.
 
-Everything is batched: one instanced mesh per node class (new this cycle, kept from earlier
-cycles) and one line-segment set per edge-width tier, so a tree of 10,000 nodes is a handful of
-scene nodes. Reads :class:`~alp3d_core.planning.tree.TreeSnapshot` copies only.
+What is drawn (all under ``/tree``):
+
+* every visible node as a point, coloured by Q (viridis on a range that only widens within
+  an episode; unvisited grey), in point clouds of :data:`CHUNK` node ids each. Node ids are
+  stable and only grow, so a chunk is sent again only when one of its points changed: a
+  planning cycle touches the newest chunks, the chunks of nodes whose Q changed and those of
+  nodes the root moved past;
+* the nodes created in the current cycle as small white points on top (only they are sent);
+* a *focus* layer of larger points: the most-visited and the highest-Q nodes (at most
+  :data:`FOCUS` each), so the busy and the promising regions stand out among thousands;
+* edges only where they carry meaning: the principal variation (white), the chosen action
+  (gold), the edges into the most-visited nodes (at most :data:`EDGES`), and around the
+  selected node its parent and children. In software WebGL a few thousand line segments cost
+  seconds; points are nearly free.
+
+Picking is exact and independent of what is drawn: a click's ray is tested against every
+visible node (the nearest within a small angle wins). Reads
+:class:`~alp3d_core.planning.tree.TreeSnapshot` copies only.
 """
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
-import trimesh
 import viser
 from numpy.typing import NDArray
 
-from alp3d_core.planning.tree import TreeSnapshot
+from alp3d_core.planning import TreeSnapshot
 from alp3d_viz.colors import GOLD, q_colors
 
-__all__ = ["TreeOptions", "TreeView", "pick_node", "principal_variation"]
+__all__ = ["CHUNK", "EDGES", "FOCUS", "DrawStats", "TreeOptions", "TreeView", "pick_node",
+           "principal_variation", "visible_nodes"]
 
-_WIDTHS = (1.0, 2.0, 3.5, 6.0)  # screen pixels, by visit tier
+CHUNK = 256  # node ids per base point cloud
+FOCUS = 128  # most-visited and highest-Q nodes drawn large
+EDGES = 128  # edges into the most-visited nodes
+POINT_M = 0.009  # base point size (m): visible at the default zoom
+I64 = NDArray[np.int64]
 
 
-@dataclass
+@dataclass(frozen=True)
 class TreeOptions:
     """What the user chose to see."""
 
     min_visits: int = 0
     whole_tree: bool = True  # False: only nodes created in the current cycle (and the root)
+    max_depth: int | None = None  # below the root; None: every depth
+
+
+@dataclass(frozen=True)
+class DrawStats:
+    """What one redraw did."""
+
+    nodes: int  # visible nodes
+    chunks_sent: int
+    chunks_total: int
+    bytes_sent: int  # array payload sent to the browser in this redraw
+    bytes_full: int  # what sending the whole tree would have cost
 
 
 def principal_variation(snap: TreeSnapshot) -> list[int]:
@@ -44,37 +77,50 @@ def principal_variation(snap: TreeSnapshot) -> list[int]:
 
 def _children_index(snap: TreeSnapshot) -> dict[int, list[int]]:
     out: dict[int, list[int]] = {}
-    for i, p in enumerate(snap.parent.tolist()):
+    alive = np.nonzero(snap.alive)[0]
+    for i, p in zip(alive.tolist(), snap.parent[alive].tolist()):
         if p >= 0:
             out.setdefault(p, []).append(i)
     return out
 
 
-def visible_nodes(snap: TreeSnapshot, opts: TreeOptions) -> NDArray[np.int64]:
-    """Ids of the nodes to draw under the options."""
+def visible_nodes(snap: TreeSnapshot, opts: TreeOptions) -> I64:
+    """Ids of the nodes to draw under the options (the root always)."""
     mask = snap.alive.copy()
     if not opts.whole_tree:
         mask &= snap.created_cycle == snap.cycle
     mask &= snap.visits >= opts.min_visits
+    if opts.max_depth is not None:
+        mask &= (snap.depth - snap.depth[snap.root]) <= opts.max_depth
     mask[snap.root] = True
     return np.nonzero(mask)[0]
 
 
-def pick_node(snap: TreeSnapshot, nodes: NDArray[np.int64], origin: NDArray[np.float64],
-              direction: NDArray[np.float64], radius: float = 0.02) -> int | None:
-    """The drawn node closest to a click ray (within ``radius`` metres of it), nearest first."""
+def pick_node(snap: TreeSnapshot, nodes: I64, origin: NDArray[np.float64],
+              direction: NDArray[np.float64], tolerance_rad: float = 0.015,
+              radius: float = 0.006) -> int | None:
+    """The node nearest a click ray: within ``tolerance_rad`` of it as seen from the camera
+    (or ``radius`` metres), the most central first, then the nearest."""
     if nodes.size == 0:
         return None
     d = direction / np.linalg.norm(direction)
     rel = snap.tcp[nodes] - origin
     t = rel @ d
     dist = np.linalg.norm(rel - np.outer(t, d), axis=1)
-    ok = (t > 0) & (dist < radius)
+    ok = (t > 0) & ((dist < radius) | (dist < tolerance_rad * np.maximum(t, 1e-9)))
     if not ok.any():
         return None
     cand = np.nonzero(ok)[0]
-    best = cand[np.lexsort((t[cand], dist[cand]))[0]]
+    best = cand[np.lexsort((t[cand], dist[cand] / t[cand]))[0]]
     return int(nodes[best])
+
+
+def _cloud_bytes(n: int) -> int:
+    return n * (3 * 2 + 3)  # float16 positions, uint8 colours
+
+
+def _segment_bytes(n: int) -> int:
+    return n * 2 * (3 * 4 + 3)  # float32 end points, uint8 colours
 
 
 class TreeView:
@@ -83,86 +129,164 @@ class TreeView:
     def __init__(self, server: viser.ViserServer, on_pick: Callable[[int], None]) -> None:
         self.server = server
         self.on_pick = on_pick
-        ico = trimesh.creation.icosphere(subdivisions=1, radius=1.0)
-        self._verts = np.asarray(ico.vertices, dtype=np.float32)
-        self._faces = np.asarray(ico.faces, dtype=np.int32)
-        self._drawn: NDArray[np.int64] = np.zeros(0, dtype=np.int64)
+        self._drawn: I64 = np.zeros(0, dtype=np.int64)
         self._snap: TreeSnapshot | None = None
+        self._chunks: dict[int, tuple[bytes, viser.PointCloudHandle]] = {}
+        self._layer_digest: dict[str, bytes] = {}
         self.q_range = (0.0, 1.0)
+        self._q_locked = False
+        self.last = DrawStats(0, 0, 0, 0, 0)
 
-    def _add_nodes(self, name: str, snap: TreeSnapshot, ids: NDArray[np.int64],
-                   colors: NDArray[np.uint8], scales: NDArray[np.float32],
-                   opacity: float) -> None:
-        if ids.size == 0:
-            self.server.scene.add_frame(name, show_axes=False)  # replaces an old node set
-            return
-        handle = self.server.scene.add_batched_meshes_simple(
-            name, self._verts, self._faces,
-            batched_wxyzs=np.tile(np.array([1.0, 0.0, 0.0, 0.0], np.float32), (ids.size, 1)),
-            batched_positions=snap.tcp[ids].astype(np.float32),
-            batched_scales=scales, batched_colors=colors,
-            batched_opacities=np.full(ids.size, opacity, np.float32),
-            cast_shadow=False, receive_shadow=False, lod="off")
-
-        @handle.on_click
-        def _(event: viser.SceneNodePointerEvent[viser.BatchedMeshHandle]) -> None:
-            if self._snap is None:
+        @server.scene.on_click()
+        def _(event: viser.SceneClickEvent) -> None:
+            snap = self._snap
+            if snap is None:
                 return
-            node = pick_node(self._snap, self._drawn, np.asarray(event.ray_origin),
+            node = pick_node(snap, self._drawn, np.asarray(event.ray_origin),
                              np.asarray(event.ray_direction))
             if node is not None:
                 self.on_pick(node)
 
-    def draw(self, snap: TreeSnapshot, opts: TreeOptions, chosen: int | None) -> int:
-        """Redraw from a snapshot; returns the number of nodes drawn."""
+    def reset(self) -> None:
+        """Forget what was drawn (a new episode: its node ids mean other nodes)."""
+        for _, handle in self._chunks.values():
+            handle.remove()
+        self._chunks.clear()
+        self._layer_digest.clear()
+        self.q_range = (0.0, 1.0)
+        self._q_locked = False
+
+    def draw(self, snap: TreeSnapshot, opts: TreeOptions, chosen: int | None,
+             selected: int | None = None) -> DrawStats:
+        """Redraw from a snapshot, sending only what changed."""
         ids = visible_nodes(snap, opts)
         self._snap, self._drawn = snap, ids
+        colors = self._colors(snap, ids)
+        sent, chunks_sent = 0, 0
+        chunk_of = ids // CHUNK
+        bounds: list[int] = (np.searchsorted(chunk_of, np.arange(int(chunk_of[-1]) + 2)).tolist()
+                             if ids.size else [])
+        wanted = set()
+        for k in range(len(bounds) - 1):
+            lo, hi = int(bounds[k]), int(bounds[k + 1])
+            if lo == hi:
+                continue
+            wanted.add(k)
+            pts = snap.tcp[ids[lo:hi]].astype(np.float16)
+            cols = colors[lo:hi]
+            digest = hashlib.blake2b(pts.tobytes() + cols.tobytes(), digest_size=16).digest()
+            old = self._chunks.get(k)
+            if old is not None and old[0] == digest:
+                continue
+            handle = self.server.scene.add_point_cloud(  # replaces the chunk's old cloud
+                f"/tree/nodes/c{k}", pts, cols, point_size=POINT_M, point_shape="circle",
+                precision="float16", point_shading="flat")
+            self._chunks[k] = (digest, handle)
+            sent += _cloud_bytes(hi - lo)
+            chunks_sent += 1
+        for k in set(self._chunks) - wanted:
+            self._chunks.pop(k)[1].remove()
+        chunk_bytes = sent
+        sent += self._layers(snap, ids, colors, chosen, selected)
+        full = _cloud_bytes(ids.size) + sent - chunk_bytes  # every chunk, the same layers
+        self.last = DrawStats(int(ids.size), chunks_sent, len(wanted), sent, full)
+        return self.last
+
+    def _layers(self, snap: TreeSnapshot, ids: I64, colors: NDArray[np.uint8],
+                chosen: int | None, selected: int | None) -> int:
+        """The small layers redrawn every time: focus, new nodes, edges. Returns bytes."""
+        sent = self._draw_focus(snap, ids, colors)
+        new = ids[snap.created_cycle[ids] == snap.cycle]
+        if 0 < new.size <= ids.size // 2:  # when most nodes are new, marking them says nothing
+            pts = snap.tcp[new].astype(np.float16)
+            if not self._unchanged("/tree/new", pts):
+                self.server.scene.add_point_cloud(
+                    "/tree/new", pts, (255, 255, 255), point_size=POINT_M * 0.45,
+                    point_shape="circle", precision="float16", point_shading="flat")
+                sent += _cloud_bytes(new.size)
+        else:
+            self._empty("/tree/new")
+        sent += self._draw_edges(snap, ids, chosen, selected)
+        return sent
+
+    def _colors(self, snap: TreeSnapshot, ids: I64) -> NDArray[np.uint8]:
+        """Q colours on a range that only widens within an episode, so that one new value
+        does not recolour (and resend) every chunk."""
         q = snap.q_value[ids]
         finite = q[np.isfinite(q)]
-        lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
-        self.q_range = (lo, hi)
-        colors = q_colors(q, lo, hi)
-        scales = (0.006 + 0.003 * np.log1p(snap.visits[ids])).astype(np.float32)
-        kept = snap.created_cycle[ids] < snap.cycle
-        kept[ids == snap.root] = False
-        self._add_nodes("/tree/nodes_new", snap, ids[~kept], colors[~kept], scales[~kept], 1.0)
-        self._add_nodes("/tree/nodes_kept", snap, ids[kept], (colors[kept] * 0.55).astype(
-            np.uint8), scales[kept], 0.45)
-        self._draw_edges(snap, ids, chosen)
-        return int(ids.size)
+        if finite.size:
+            lo, hi = float(finite.min()), float(finite.max())
+            if self._q_locked:
+                lo, hi = min(lo, self.q_range[0]), max(hi, self.q_range[1])
+            self.q_range, self._q_locked = (lo, hi), True
+        return q_colors(q, *self.q_range)
 
-    def _draw_edges(self, snap: TreeSnapshot, ids: NDArray[np.int64], chosen: int | None) -> None:
+    def _unchanged(self, name: str, *arrays: NDArray[Any]) -> bool:
+        """Whether layer ``name`` would show what it shows (else remember the new content)."""
+        digest = hashlib.blake2b(b"".join(np.ascontiguousarray(a).tobytes() for a in arrays),
+                                 digest_size=16).digest()
+        if self._layer_digest.get(name) == digest:
+            return True
+        self._layer_digest[name] = digest
+        return False
+
+    def _empty(self, name: str) -> int:
+        if not self._unchanged(name):
+            self.server.scene.add_frame(name, show_axes=False)
+        return 0
+
+    def _draw_focus(self, snap: TreeSnapshot, ids: I64, colors: NDArray[np.uint8]) -> int:
+        visited = ids[snap.visits[ids] > 0]
+        if visited.size == 0:
+            return self._empty("/tree/focus")
+        by_visits = visited[np.argsort(-snap.visits[visited], kind="stable")[:FOCUS]]
+        by_q = visited[np.argsort(-snap.q_value[visited], kind="stable")[:FOCUS]]
+        focus = np.union1d(by_visits, by_q)
+        pos = np.searchsorted(ids, focus)
+        pts = snap.tcp[focus].astype(np.float16)
+        if self._unchanged("/tree/focus", pts, colors[pos]):
+            return 0
+        self.server.scene.add_point_cloud(
+            "/tree/focus", pts, colors[pos],
+            point_size=POINT_M * 1.9, point_shape="circle", precision="float16",
+            point_shading="gradient")
+        return _cloud_bytes(focus.size)
+
+    def _draw_edges(self, snap: TreeSnapshot, ids: I64, chosen: int | None,
+                    selected: int | None) -> int:
         shown = np.zeros(snap.size, dtype=bool)
         shown[ids] = True
-        child = ids[(snap.parent[ids] >= 0)]
+        child = ids[snap.parent[ids] >= 0]
         child = child[shown[snap.parent[child]]]
-        parent = snap.parent[child]
-        visits = snap.visits[child]
-        vmax = max(1, int(visits.max())) if visits.size else 1
-        tier = np.minimum((np.log1p(visits) / np.log1p(vmax) * len(_WIDTHS)).astype(int),
-                          len(_WIDTHS) - 1)
-        for k, width in enumerate(_WIDTHS):
-            sel = tier == k
-            name = f"/tree/edges/w{k}"
-            if not sel.any():
-                self.server.scene.add_frame(name, show_axes=False)
-                continue
-            pts = np.stack([snap.tcp[parent[sel]], snap.tcp[child[sel]]], axis=1)
-            self.server.scene.add_line_segments(
-                name, pts.astype(np.float32), np.full((int(sel.sum()), 2, 3), 200, np.uint8),
-                thickness=width, thickness_units="screen")
+        top = child[np.argsort(-snap.visits[child], kind="stable")[:EDGES]]
+        top = top[snap.visits[top] > 0]
+        sent = self._segments("/tree/edges", snap, snap.parent[top], top, (190, 190, 190), 1.5)
         pv = principal_variation(snap)
-        self._path("/tree/principal_variation", snap, pv, (255, 255, 255), 3.0)
-        gold = [snap.root, chosen] if chosen is not None and chosen >= 0 else [snap.root]
-        self._path("/tree/chosen", snap, gold, GOLD, 8.0)
+        sent += self._segments("/tree/principal_variation", snap, np.array(pv[:-1]),
+                               np.array(pv[1:]), (255, 255, 255), 3.0)
+        if chosen is not None and chosen >= 0 and chosen < snap.size:
+            sent += self._segments("/tree/chosen", snap, np.array([snap.root]),
+                                   np.array([chosen]), GOLD, 7.0)
+        else:
+            self._empty("/tree/chosen")
+        near: list[tuple[int, int]] = []
+        if selected is not None and selected < snap.size and snap.alive[selected]:
+            p = int(snap.parent[selected])
+            if p >= 0:
+                near.append((p, selected))
+            near += [(selected, int(k)) for k in snap.children(selected) if snap.alive[k]]
+        a = np.array([e[0] for e in near], dtype=np.int64)
+        b = np.array([e[1] for e in near], dtype=np.int64)
+        sent += self._segments("/tree/selected_edges", snap, a, b, GOLD, 2.5)
+        return sent
 
-    def _path(self, name: str, snap: TreeSnapshot, path: list[int], color: tuple[int, int, int],
-              width: float) -> None:
-        if len(path) < 2:
-            self.server.scene.add_frame(name, show_axes=False)
-            return
-        p = snap.tcp[path]
-        pts = np.stack([p[:-1], p[1:]], axis=1).astype(np.float32)
-        self.server.scene.add_line_segments(name, pts, np.full((len(path) - 1, 2, 3), color,
-                                                               np.uint8),
+    def _segments(self, name: str, snap: TreeSnapshot, a: I64, b: I64,
+                  color: tuple[int, int, int], width: float) -> int:
+        if a.size == 0:
+            return self._empty(name)
+        pts = np.stack([snap.tcp[a], snap.tcp[b]], axis=1).astype(np.float32)
+        if self._unchanged(name, pts, np.array(color)):
+            return 0
+        self.server.scene.add_line_segments(name, pts, np.full((a.size, 2, 3), color, np.uint8),
                                             thickness=width, thickness_units="screen")
+        return _segment_bytes(int(a.size))

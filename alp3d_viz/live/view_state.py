@@ -67,6 +67,9 @@ class _Episode:
     last_planning: PlanningEnded | None = None
     planning_goal: NDArray[np.float64] | None = None  # (3,) the goal the planner plans for
     actions: int = 0
+    # What identifies the episode's tree: the same key means the same node ids mean the same
+    # nodes (runs are deterministic); another key means another tree.
+    key: tuple[object, ...] = ()
 
 
 class ViewState:
@@ -125,7 +128,8 @@ class ViewState:
             if isinstance(event, EpisodeStarted):
                 self.ep = _Episode(seed=event.seed, episode=event.episode,
                                    variant=event.variant, labels=event.labels,
-                                   targets=event.targets)
+                                   targets=event.targets,
+                                   key=(event.seed, event.episode, event.config_json))
                 self.imagined.clear()
             elif isinstance(event, StepStarted):
                 ep.step, ep.goal_label = event.step, event.goal_label
@@ -174,6 +178,7 @@ class ViewState:
             self.version += 1
         if fire is not None:
             self._fire(*fire)
+
 
     def read(self) -> tuple[int, _Episode, dict[str, RealFrame]]:
         """(version, episode facts, latest real frames) for drawing."""

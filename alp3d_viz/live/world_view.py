@@ -29,10 +29,22 @@ def _wxyz(R: NDArray[np.float64]) -> tuple[float, float, float, float]:
 class WorldView:
     """Draws the world part of the scene from the view state's episode facts."""
 
-    def __init__(self, server: viser.ViserServer, scene: E3Scene) -> None:
+    def __init__(self, server: viser.ViserServer, scene: E3Scene, *,
+                 detailed_robot: bool = False) -> None:
         self.server, self.scene = server, scene
-        self.robot = LiveRobot(server, scene)
+        self.robot = LiveRobot(server, scene, detailed=detailed_robot)
+        self._drawn: dict[str, bytes] = {}  # scene node -> what it shows, to skip re-adding
+        self._q_drawn: bytes = b""
         self._build_static()
+
+    def _changed(self, name: str, *parts: object) -> bool:
+        """Whether scene node ``name`` would now show something else (then remember it)."""
+        sig = b"|".join(np.asarray(p).tobytes() if isinstance(p, np.ndarray) else
+                        repr(p).encode() for p in parts)
+        if self._drawn.get(name) == sig:
+            return False
+        self._drawn[name] = sig
+        return True
 
     def _build_static(self) -> None:
         sc = self.server.scene
@@ -48,11 +60,23 @@ class WorldView:
                                                               for a, b in edges], np.float32),
                              (120, 120, 120), thickness=1.0, thickness_units="screen")
 
+    def reset(self) -> None:
+        """Remove what belonged to the previous episode (path, goal, memory, anchor)."""
+        sc = self.server.scene
+        for name in {*self._drawn, "/trajectory", "/goal", "/anchor", "/anchor_frustum"}:
+            if name != "/targets":  # the new episode's targets replace those
+                sc.add_frame(name, show_axes=False)
+        self._drawn.clear()
+
     def draw(self, ep: Any, frames: dict[str, RealFrame]) -> None:
         """Pose the arm and redraw targets, memory, goal, path and anchor."""
         sc = self.server.scene
-        self.robot.pose(ep.q_measured if ep.q_measured is not None else self.scene.home_q)
-        if ep.targets is not None:
+        q = ep.q_measured if ep.q_measured is not None else self.scene.home_q
+        if q.tobytes() != self._q_drawn:
+            self._q_drawn = q.tobytes()
+            self.robot.pose(q)
+        if ep.targets is not None and self._changed("/targets", ep.targets, ep.labels,
+                                                    sorted(ep.occluded)):
             for i, lab in enumerate(ep.labels):
                 rgba = TARGET_RGBA[lab]
                 color = (int(255 * rgba[0]), int(255 * rgba[1]), int(255 * rgba[2]))
@@ -63,15 +87,17 @@ class WorldView:
                 sc.add_label(f"/targets/{lab}/label", f"{lab} (occluded)" if occluded else lab,
                              position=(0.0, 0.0, 0.035))
         for lab, pos in ep.remembered.items():
+            if not self._changed(f"/memory/{lab}", pos):
+                continue
             sc.add_icosphere(f"/memory/{lab}", radius=0.006, color=(255, 255, 255),
                              position=tuple(pos), opacity=0.8)
-        if ep.goal_true is not None:
+        if ep.goal_true is not None and self._changed("/goal", ep.goal_true):
             arms = 0.03 * np.eye(3)
             cross = np.stack([ep.goal_true - arms, ep.goal_true + arms], axis=1).astype(
                 np.float32)
             sc.add_line_segments("/goal", cross, (230, 30, 30), thickness=4.0,
                                  thickness_units="screen")
-        if len(ep.trajectory) > 1:
+        if len(ep.trajectory) > 1 and self._changed("/trajectory", len(ep.trajectory)):
             pts = np.array([p for p, _, _ in ep.trajectory])
             mem = np.array([m for _, _, m in ep.trajectory[1:]])
             seg = np.stack([pts[:-1], pts[1:]], axis=1).astype(np.float32)
@@ -79,15 +105,18 @@ class WorldView:
                               np.array((20, 160, 180), np.uint8))
             sc.add_line_segments("/trajectory", seg, np.broadcast_to(colors, seg.shape).copy(),
                                  thickness=3.0, thickness_units="screen")
-        if ep.anchor_c2w is not None:
+        if ep.anchor_c2w is not None and self._changed("/anchor", ep.anchor_c2w):
             c2w = ep.anchor_c2w
             sc.add_frame("/anchor", axes_length=0.06, axes_radius=0.003,
                          wxyz=_wxyz(c2w[:3, :3]), position=tuple(c2w[:3, 3]))
         wrist = frames.get("wrist")
-        if wrist is not None and wrist.rgb is not None:
+        if wrist is not None and wrist.rgb is not None and self._changed("/anchor_frustum",
+                                                                          wrist.c2w):
             c2w = wrist.c2w
             h, w = wrist.rgb.shape[:2]
+            # Small and without its image, so that it does not hide the tree around the TCP
+            # (the wrist frame is in the Run tab).
             sc.add_camera_frustum("/anchor_frustum", fov=math.radians(
-                self.scene.config.wrist_fovy_deg), aspect=w / h, scale=0.04, image=wrist.rgb,
+                self.scene.config.wrist_fovy_deg), aspect=w / h, scale=0.02,
                 wxyz=_wxyz(c2w[:3, :3] @ _GL_TO_CV), position=tuple(c2w[:3, 3]),
                 color=GOLD)

@@ -10,12 +10,12 @@ import rerun.blueprint as rrb
 from alp3d_core.events import ActionChosen
 from alp3d_core.planning import TreeSnapshot
 from alp3d_core.robot import E3Scene
+from alp3d_core.robot.meshes import ARM_BODIES, body_collision_meshes
 from alp3d_viz.colors import GOLD, q_colors
 
 __all__ = ["blueprint", "log_body_poses", "log_robot_meshes", "log_tree", "rgb255"]
 
-_ROBOT_BODIES = ("link0", "link1", "link2", "link3", "link4", "link5", "link6", "link7", "hand",
-                 "left_finger", "right_finger")
+_ROBOT_BODIES = ARM_BODIES
 
 
 def blueprint() -> rrb.Blueprint:
@@ -46,33 +46,11 @@ def rgb255(rgba: tuple[float, ...]) -> list[int]:
 
 def log_robot_meshes(rec: rr.RecordingStream, scene: E3Scene) -> None:
     """The arm's collision meshes, once per recording (static), one entity per body."""
-    m = scene.model
-    for name in _ROBOT_BODIES:
-        b = m.body(name).id
-        verts, faces, colors, offset = [], [], [], 0
-        for g in range(m.ngeom):
-            # Collision meshes: a few thousand triangles for the whole arm, where the
-            # visual ones have 136k (megabytes in every recording).
-            if m.geom_bodyid[g] != b or m.geom_group[g] != 3 or \
-                    m.geom_type[g] != mujoco.mjtGeom.mjGEOM_MESH:
-                continue
-            mid = m.geom_dataid[g]
-            va, vn = m.mesh_vertadr[mid], m.mesh_vertnum[mid]
-            fa, fn = m.mesh_faceadr[mid], m.mesh_facenum[mid]
-            R = np.zeros(9)
-            mujoco.mju_quat2Mat(R, m.geom_quat[g])
-            v = m.mesh_vert[va:va + vn] @ R.reshape(3, 3).T + m.geom_pos[g]
-            dark = name in ("hand", "left_finger", "right_finger")
-            rgba = (0.3, 0.3, 0.3, 1.0) if dark else (0.92, 0.92, 0.94, 1.0)
-            verts.append(v)
-            faces.append(m.mesh_face[fa:fa + fn] + offset)
-            colors.append(np.tile(np.array(rgb255(tuple(rgba)), np.uint8), (vn, 1)))
-            offset += vn
-        if verts:
-            rec.log(f"world/robot/{name}/mesh", rr.Mesh3D(
-                vertex_positions=np.concatenate(verts).astype(np.float32),
-                triangle_indices=np.concatenate(faces).astype(np.uint32),
-                vertex_colors=np.concatenate(colors)), static=True)
+    for mesh in body_collision_meshes(scene):
+        rec.log(f"world/robot/{mesh.name}/mesh", rr.Mesh3D(
+            vertex_positions=mesh.vertices, triangle_indices=mesh.faces.astype(np.uint32),
+            vertex_colors=np.tile(np.array(mesh.rgb, np.uint8), (len(mesh.vertices), 1))),
+            static=True)
 
 
 def log_body_poses(rec: rr.RecordingStream, scene: E3Scene, data: mujoco.MjData,

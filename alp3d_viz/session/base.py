@@ -4,17 +4,19 @@ behind one Protocol, so the UI is the same for both."""
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
-from alp3d_core.config import AgentConfig
+from alp3d_core.config import AgentConfig, MCTSConfig
 from alp3d_core.events import EventSink
 from alp3d_core.planning import TreeSnapshot
 from alp3d_core.world_models.latent import LatentWorldModel
 
-__all__ = ["GRANULARITIES", "STOPS", "Rewindable", "Session", "SessionStatus", "Waitable"]
+__all__ = ["GRANULARITIES", "STOPS", "Rewindable", "Session", "SessionStatus", "Waitable",
+           "change_message", "settings_change"]
 
 # Pause points, finest first. Stepping "one X" runs until the next pause point in STOPS[X]:
 # the next X (a simulation step also stops at a cycle end, since greedy agents have none).
@@ -39,6 +41,10 @@ class SessionStatus:
     paused_reason: str
     planning_seconds: float = 0.0  # time inside simulations, all episodes of the session
     total_simulations: int = 0  # all episodes of the session
+    running: bool = False  # working towards the next stop (playing or stepping)
+    planning: bool = False  # inside a planning cycle
+    cycle_simulations: int = 0  # simulations of the current (or last) cycle
+    budget: int = 0  # simulations per cycle in force (0: a wall-clock budget)
 
 
 @runtime_checkable
@@ -71,8 +77,9 @@ class Session(Protocol):
         ...
 
     def configure(self, config: AgentConfig, *, seed: int | None = None,
-                  episode: int | None = None) -> None:
-        """Apply new settings (a recording refuses, and says so in its status)."""
+                  episode: int | None = None) -> str:
+        """Apply new settings; returns one line saying what happened (whether the episode
+        restarts, and why; a recording refuses)."""
         ...
 
     def restart(self, *, seed: int | None = None, episode: int | None = None,
@@ -127,3 +134,27 @@ class Waitable:
                 return True
             time.sleep(0.01)
         return False
+
+
+def settings_change(old: AgentConfig, new: AgentConfig, seed: tuple[int, int | None],
+                    episode: tuple[int, int | None]) -> tuple[list[str], list[str]]:
+    """What a change of settings does: (the changes that restart the episode, the planner
+    settings that change in place). ``seed`` and ``episode`` are (running, asked or None)."""
+    restart = [f.name for f in dataclasses.fields(AgentConfig)
+               if f.name != "mcts" and getattr(old, f.name) != getattr(new, f.name)]
+    for name, (now, asked) in (("seed", seed), ("episode", episode)):
+        if asked is not None and asked != now:
+            restart.append(f"{name} {now} -> {asked}")
+    planner = [f.name for f in dataclasses.fields(MCTSConfig)
+               if getattr(old.mcts, f.name) != getattr(new.mcts, f.name)]
+    return restart, planner
+
+
+def change_message(restart: list[str], planner: list[str], seed: int, episode: int) -> str:
+    """One line for the user: whether the episode restarted and why, or what goes on."""
+    if restart:
+        return f"restarted seed {seed} episode {episode}: {', '.join(restart)} changed"
+    if planner:
+        return (f"{', '.join(planner)} changed: in force from the next planning cycle; the "
+                "episode goes on")
+    return "nothing changed"

@@ -8,26 +8,65 @@ planner: it reads snapshots the worker publishes at pause points (``TreeSnapshot
 
 from __future__ import annotations
 
-import dataclasses
 import threading
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 from alp3d_core.config import AgentConfig, MCTSConfig
 from alp3d_core.e3 import EpisodeResult, EpisodeRunner
 from alp3d_core.events import EventSink
 from alp3d_core.planning import TreeSnapshot
 from alp3d_core.world_models.latent import LatentWorldModel
-from alp3d_viz.session.base import GRANULARITIES, STOPS, SessionStatus, Waitable
+from alp3d_viz.session.base import (
+    GRANULARITIES,
+    STOPS,
+    SessionStatus,
+    Waitable,
+    change_message,
+    settings_change,
+)
 
 __all__ = ["PlannerSession"]
+
+@dataclass
+class _Counts:
+    """What the session counts at pause points: this episode's and the session's."""
+
+    cycles: int = 0
+    simulations: int = 0
+    total_simulations: int = 0  # all episodes of the session
+    in_cycle: bool = False
+    cycle_simulations: int = 0  # of the current (or last) cycle
+
+    def count(self, point: str) -> None:
+        """One more pause point."""
+        if point == "simulation":
+            if not self.in_cycle:
+                self.in_cycle, self.cycle_simulations = True, 0
+            self.cycle_simulations += 1
+            self.simulations += 1
+            self.total_simulations += 1
+        elif point == "cycle":
+            self.cycles += 1
+            self.in_cycle = False
+
+    def new_episode(self) -> None:
+        """Counts of an episode start afresh; the session's go on."""
+        self.cycles = self.simulations = self.cycle_simulations = 0
+        self.in_cycle = False
+
 
 class PlannerSession(Waitable):
     """Owns one EpisodeRunner at a time and runs it in a worker thread under UI commands."""
 
     def __init__(self, config: AgentConfig, *, seed: int = 0, episode: int = 0,
                  sinks: Sequence[EventSink] = (), auto_next_episode: bool = True,
-                 on_episode_end: Callable[[EpisodeResult], None] | None = None) -> None:
+                 on_episode_end: Callable[[EpisodeResult], None] | None = None,
+                 on_point: Callable[[], None] | None = None) -> None:
+        """``on_point`` is called (worker thread) whenever a pause point other than a
+        simulation is reached, its snapshot and counters already published: a UI redraws
+        then instead of at its next tick."""
         self._lock = threading.RLock()
         self._wake = threading.Condition(self._lock)
         self._config = config
@@ -36,28 +75,19 @@ class PlannerSession(Waitable):
         self.seed, self.episode = seed, episode
         self.auto_next_episode = auto_next_episode
         self.on_episode_end = on_episode_end
-        self._playing = False
-        self._step_until: str | None = None
-        self._pause_at_step: int | None = None
-        self._fast_forward = False
-        self._delay_s = 0.0
-        self._stop = False
-        self._restart = True
-        self._finished = False
-        self._last_point = "none"
-        self._paused_reason = "ready"
-        self._cycles = 0
-        self._sims = 0
-        self._step = 0
+        self.on_point = on_point
+        self._step_until: str | None = None  # run until the next pause point of this kind
+        self._pause_at_step: int | None = None  # run fast to the start of this step
+        self._playing, self._fast_forward, self._stop, self._restart = False, False, False, True
+        self._finished, self._last_point, self._paused_reason = False, "none", "ready"
+        self._delay_s = self._published_at = self._planning_before = 0.0
+        self._count, self._step = _Counts(), 0
         self._snapshot: TreeSnapshot | None = None
         self._snapshot_serial = 0
         self._runner: EpisodeRunner | None = None
-        self._planning_before = 0.0
-        self._total_sims = 0
         self._thread = threading.Thread(target=self._run, name="alp3d-planner", daemon=True)
         self._thread.start()
 
-    # -- commands (UI thread) -------------------------------------------------------------------
     def play(self) -> None:
         """Run freely (at the set speed) until paused or a breakpoint fires."""
         with self._lock:
@@ -89,25 +119,22 @@ class PlannerSession(Waitable):
             self._delay_s = 0.0 if actions_per_second <= 0 else 1.0 / actions_per_second
 
     def configure(self, config: AgentConfig, *, seed: int | None = None,
-                  episode: int | None = None) -> None:
+                  episode: int | None = None) -> str:
         """Apply new settings. Planner settings (D, B, c, budget, F1-F4) take effect at the
-        next planning cycle; a new variant, scorer, world model, sampler, seed or episode
-        restarts the episode."""
+        next planning cycle and the episode goes on; a new variant, scorer, world model,
+        sampler, seed or episode restarts it. Returns one line saying which happened."""
         with self._lock:
-            old = self._config
-            restart = (dataclasses.replace(old, mcts=config.mcts) != config
-                       or (seed is not None and seed != self.seed)
-                       or (episode is not None and episode != self.episode))
+            restart, planner = settings_change(self._config, config, (self.seed, seed),
+                                               (self.episode, episode))
             self._config = config
-            if seed is not None:
-                self.seed = seed
-            if episode is not None:
-                self.episode = episode
+            self.seed = self.seed if seed is None else seed
+            self.episode = self.episode if episode is None else episode
             if restart:
                 self._restart = True
-            else:
+            elif planner:
                 self._pending_mcts = config.mcts
             self._wake.notify_all()
+            return change_message(restart, planner, self.seed, self.episode)
 
     def restart(self, *, seed: int | None = None, episode: int | None = None,
                 pause_at_step: int | None = None) -> None:
@@ -138,7 +165,6 @@ class PlannerSession(Waitable):
         with self._lock:
             self._sinks.append(sink)
 
-    # -- reading (any thread) ---------------------------------------------------------------
     @property
     def config(self) -> AgentConfig:
         """The settings in force."""
@@ -153,13 +179,15 @@ class PlannerSession(Waitable):
     def status(self) -> SessionStatus:
         """The session's state."""
         with self._lock:
-            runner = self._runner
-            return SessionStatus(self._config.variant, self.seed, self.episode, self._step,
-                                 self._playing, self._finished, self._last_point, self._cycles,
-                                 self._sims, self._paused_reason,
-                                 self._planning_before
-                                 + (runner.planning_seconds if runner is not None else 0.0),
-                                 self._total_sims)
+            c, mcts, runner = self._count, self._config.mcts, self._runner
+            planned = self._planning_before + (runner.planning_seconds if runner else 0.0)
+            return SessionStatus(
+                self._config.variant, self.seed, self.episode, self._step, self._playing,
+                self._finished, self._last_point, c.cycles, c.simulations, self._paused_reason,
+                planned, c.total_simulations,
+                running=self._playing or self._step_until is not None or self._fast_forward,
+                planning=c.in_cycle, cycle_simulations=c.cycle_simulations,
+                budget=0 if mcts.budget_seconds is not None else mcts.budget_sims)
 
     def latent_model(self) -> LatentWorldModel | None:
         """The learned latent world model the agent plans with, or None for another world
@@ -168,38 +196,46 @@ class PlannerSession(Waitable):
             wm = self._runner.world_model if self._runner is not None else None
         return wm if isinstance(wm, LatentWorldModel) else None
 
-    # -- worker ----------------------------------------------------------------------------------
     def _new_runner(self) -> EpisodeRunner:
         cfg = self._config
         if self._runner is not None:
             self._planning_before += self._runner.planning_seconds
         self._pending_mcts = None
         self._finished = False
-        self._cycles = self._sims = self._step = 0
+        self._step = 0
+        self._count.new_episode()
         self._snapshot = None
         self._snapshot_serial += 1
         return EpisodeRunner(cfg, self.seed, self.episode, sinks=self._sinks)
 
     def _publish(self, runner: EpisodeRunner) -> None:
         snap = runner.tree_snapshot()
+        self._published_at = time.monotonic()
         with self._lock:
             self._snapshot = snap
             self._snapshot_serial += 1
 
-    def _gate(self, point: str) -> bool:
-        """Wait at a pause point while paused. Returns False when the episode must restart."""
+    def _gate(self, point: str, runner: EpisodeRunner | None = None) -> bool:
+        """Wait at a pause point while paused. Returns False when the episode must restart.
+        With ``runner``, a snapshot is published before waiting, so that a cycle stopped
+        half-way shows the tree as it stands."""
         with self._lock:
             self._last_point = point
-            if point == "simulation":
-                self._sims += 1
-                self._total_sims += 1
-            elif point == "cycle":
-                self._cycles += 1
+            self._count.count(point)
             if self._step_until is not None and point in STOPS[self._step_until]:
                 self._step_until = None
                 self._paused_reason = f"stepped one {point}"
+            stopped = not self._playing and self._step_until is None
+            if self.on_point is not None and (point != "simulation" or stopped):
+                self.on_point()
+            published = runner is None
             while not self._stop and not self._restart and not self._fast_forward and not (
                     self._playing or self._step_until is not None):
+                if not published:
+                    self._publish(runner)  # type: ignore[arg-type]
+                    published = True
+                    if self.on_point is not None:
+                        self.on_point()
                 self._wake.wait(timeout=0.5)
             return not (self._stop or self._restart)
 
@@ -261,9 +297,12 @@ class PlannerSession(Waitable):
             with self._lock:
                 self._step = len(runner.results) + (0 if point == "step" else 1)
                 playing = self._playing
-            if point != "simulation" or not playing:
+            # A snapshot copies the whole tree: at simulation points only where the session
+            # stops there, or twice a second to show a long cycle growing.
+            if point != "simulation" or self._step_until == "simulation" or (
+                    not playing and time.monotonic() - self._published_at > 0.5):
                 self._publish(runner)
-            if not self._gate(point):
+            if not self._gate(point, runner if point == "simulation" else None):
                 return None
             if point == "action" and playing and self._delay_s > 0:
                 time.sleep(self._delay_s)

@@ -180,10 +180,11 @@ class RecordedSession(Waitable):
             self._playing, self._reason = False, "restarted"
 
     def configure(self, config: AgentConfig, *, seed: int | None = None,
-                  episode: int | None = None) -> None:
+                  episode: int | None = None) -> str:
         """A recording's settings are fixed."""
         del config, seed, episode
         self._reason = "a recording's settings are fixed; run `alp3d live` to change them"
+        return self._reason
 
     def latent_model(self) -> LatentWorldModel | None:
         """The learned world model as the agent had it at this point of the recording

@@ -1,0 +1,161 @@
+"""How fast the live debugger answers a click, in ``alp3d bench``: from a click on "Step one
+planning cycle" in headless chromium to the status line showing the new cycle in the page, on
+trees of about 100, 1,000 and 10,000 nodes, with the bytes each redraw sent; and the floor,
+a bare viser server replacing a point cloud of the same size on a click.
+
+The status line is sent after the tree in the same redraw, and the browser applies messages
+in order, so when the page shows the new status it has the new tree too.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import os
+import socket
+import statistics
+import tempfile
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import Any
+
+import numpy as np
+import viser
+from playwright.sync_api import Page, sync_playwright
+
+from alp3d_core import AgentConfig, MCTSConfig
+from alp3d_viz.live.app import LiveApp
+
+__all__ = ["live_updates"]
+
+CHROMIUM = "/usr/bin/chromium"
+FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync",
+         "--enable-unsafe-swiftshader"]
+# D=8, B=8 with the directed sampler grows about two nodes per simulation, deep along the
+# promising line, and the next cycle keeps most of it: a build cycle of S/2 simulations makes
+# a tree of about S nodes, on which the timed cycle (64 simulations) runs.
+SIZES = {"100": 50, "1k": 500, "10k": 5000}
+TIMED_SIMS = 64
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@contextmanager
+def _page() -> Iterator[Page]:
+    with tempfile.TemporaryDirectory() as profile, sync_playwright() as p:
+        ctx = p.chromium.launch_persistent_context(profile, executable_path=CHROMIUM,
+                                                   headless=True, args=FLAGS,
+                                                   viewport={"width": 1400, "height": 850})
+        try:
+            yield ctx.new_page()
+        finally:
+            ctx.close()
+
+
+def _wait(predicate: Callable[[], bool], timeout: float = 120.0, every: float = 0.01) -> bool:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if predicate():
+            return True
+        time.sleep(every)
+    return False
+
+
+def _text(page: Page) -> str:
+    return str(page.evaluate("document.body.textContent"))  # no layout, unlike innerText
+
+
+def _shows(page: Page, text: str) -> bool:
+    return text in _text(page)
+
+
+def _live_size(page: Page, app: LiveApp, build_sims: int, reps: int) -> dict[str, Any]:
+    base = dataclasses.replace(app.session.config, mcts=MCTSConfig(
+        depth=8, branching=8, budget_sims=build_sims))
+    times, sent, full, nodes = [], [], [], []
+    for _ in range(reps):
+        app.session.restart()
+        app.session.configure(base)
+        assert _wait(lambda: app.session.status().cycles == 0 and not app.session.status().running)
+        app.session.step("cycle")
+        assert _wait(lambda: app.session.status().cycles == 1 and not app.session.status().running)
+        app.session.configure(dataclasses.replace(base, mcts=dataclasses.replace(
+            base.mcts, budget_sims=TIMED_SIMS)))
+        assert _wait(lambda: "cycle 1 done" in _text(page), every=0.05)
+        time.sleep(0.5)  # let the page settle
+        t = time.perf_counter()
+        page.get_by_text("Step one planning cycle").click()
+        assert _wait(lambda: "cycle 2 done" in _text(page), every=0.005)
+        times.append((time.perf_counter() - t) * 1e3)
+        stats = app.tree.last
+        sent.append(stats.bytes_sent)
+        full.append(stats.bytes_full)
+        nodes.append(stats.nodes)
+    return {"median_ms": statistics.median(times), "max_ms": max(times),
+            "nodes": statistics.median(nodes), "bytes": statistics.median(sent),
+            "bytes_full": statistics.median(full)}
+
+
+def _floor(page: Page, n: int, reps: int) -> float:
+    """A bare viser server: a click replaces an n-point cloud and updates a text."""
+    server = viser.ViserServer(host="127.0.0.1", port=_free_port(), verbose=False)
+    rng = np.random.default_rng(0)
+    text = server.gui.add_markdown("round 0")
+    button = server.gui.add_button("Replace the cloud")
+    count = [0]
+
+    @button.on_click
+    def _(_e: Any) -> None:
+        count[0] += 1
+        server.scene.add_point_cloud("/cloud", rng.uniform(-0.5, 0.5, (n, 3)),
+                                     rng.integers(0, 255, (n, 3), dtype=np.uint8),
+                                     point_size=0.009)
+        text.content = f"round {count[0]}"
+
+    try:
+        page.goto(f"http://127.0.0.1:{server.get_port()}")
+        page.get_by_text("Replace the cloud").wait_for(timeout=60_000)
+        times = []
+        for k in range(1, reps + 1):
+            time.sleep(0.5)
+            t = time.perf_counter()
+            page.get_by_text("Replace the cloud").click()
+            assert _wait(functools.partial(_shows, page, f"round {k}"), every=0.005)
+            times.append((time.perf_counter() - t) * 1e3)
+        return statistics.median(times)
+    finally:
+        server.stop()
+
+
+def live_updates(quick: bool) -> dict[str, Any]:
+    """``live_update_ms_*`` (median and max), ``live_redraw_bytes_10k`` with the full-tree
+    figure, and ``live_floor_ms_10k`` with the ratio."""
+    if not os.path.exists(CHROMIUM):
+        return {"live_update_error": "no chromium"}
+    reps = 3 if quick else 5
+    out: dict[str, Any] = {}
+    app = LiveApp(AgentConfig(), port=_free_port(), start_playing=False)
+    try:
+        with _page() as page:
+            page.goto(app.url)
+            page.get_by_text("Step one planning cycle").wait_for(timeout=60_000)
+            for size, build in SIZES.items():
+                r = _live_size(page, app, build, reps)
+                out[f"live_update_ms_{size}"] = r["median_ms"]
+                out[f"live_update_ms_{size}_max"] = r["max_ms"]
+                out[f"live_nodes_{size}"] = r["nodes"]
+                out[f"live_redraw_bytes_{size}"] = r["bytes"]
+                out[f"live_redraw_bytes_full_{size}"] = r["bytes_full"]
+    finally:
+        app.close()
+    with _page() as page:
+        out["live_floor_ms_10k"] = _floor(page, int(out["live_nodes_10k"]), reps)
+    out["live_floor_ratio_10k"] = out["live_update_ms_10k"] / out["live_floor_ms_10k"]
+    out["live_redraw_share_10k"] = out["live_redraw_bytes_10k"] / out["live_redraw_bytes_full_10k"]
+    return out
