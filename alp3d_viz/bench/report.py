@@ -56,15 +56,16 @@ def table(r: dict[str, Any]) -> str:
         ("simulations / wall second, live viser + browser", f(r["sink_ratio_viser"]) + "x",
          "—", "", f"playing at full speed, drawing, browser connected: "
          f"{r['viser_detail'].get('browser')}"),
-        *[(f"live debugger: click to updated page, tree of ~{size} nodes",
+        *[(f"live debugger: click to updated page, "
+           f"{f(r.get(f'live_nodes_{size}'), '{:,.0f}')}-node tree",
            f"{f(r.get(f'live_update_ms_{size}'), '{:.0f}')} ms", "—", "",
-           f"max {f(r.get(f'live_update_ms_{size}_max'), '{:.0f}')} ms, "
-           f"{f(r.get(f'live_nodes_{size}'), '{:,.0f}')} nodes drawn, headless chromium"
+           f"max {f(r.get(f'live_update_ms_{size}_max'), '{:.0f}')} ms over the runs, "
+           "headless chromium, one 64-simulation cycle on a grown tree"
            + (f"; bare viser point-cloud update of the same size "
               f"{f(r.get('live_floor_ms_10k'), '{:.0f}')} ms "
               f"({f(r.get('live_floor_ratio_10k'))}x)" if size == "10k" else ""))
           for size in ("100", "1k", "10k")],
-        ("live debugger: bytes sent per redraw, ~10k nodes",
+        ("live debugger: bytes sent per redraw, largest tree",
          f(r.get("live_redraw_bytes_10k"), "{:,.0f}"), "—", "",
          f"{f(r.get('live_redraw_share_10k'))} of a whole-tree redraw "
          f"({f(r.get('live_redraw_bytes_full_10k'), '{:,.0f}')} bytes)"),
