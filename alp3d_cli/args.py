@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import os
 from pathlib import Path
 from typing import Any
@@ -13,12 +14,58 @@ from alp3d_core.config import AgentConfig
 from alp3d_core.e3.presets import preset
 from alp3d_core.errors import Alp3dError
 
-__all__ = ["UsageError", "add_agent_arguments", "agent_config_from_args", "int_list",
-           "writable_path"]
+__all__ = [
+    "UsageError",
+    "add_agent_arguments",
+    "agent_config_from_args",
+    "count",
+    "index",
+    "int_list",
+    "port",
+    "speed",
+    "writable_path",
+]
 
 
 class UsageError(Alp3dError):
     """A command-line argument is not acceptable."""
+
+
+def _integer(text: str, low: int, high: int | None, what: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = low - 1
+    if value < low or (high is not None and value > high):
+        raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}")
+    return value
+
+
+def index(text: str) -> int:
+    """argparse type: a seed or an episode index, an integer >= 0."""
+    return _integer(text, 0, None, "an integer >= 0")
+
+
+def count(text: str) -> int:
+    """argparse type: how many of something, an integer >= 1."""
+    return _integer(text, 1, None, "a positive integer")
+
+
+def port(text: str) -> int:
+    """argparse type: a TCP port, 1 to 65535."""
+    return _integer(text, 1, 65535, "a port from 1 to 65535")
+
+
+def speed(text: str) -> float:
+    """argparse type: physical actions per second, 0 (as fast as possible) to 20."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not 0.0 <= value <= 20.0:
+        raise argparse.ArgumentTypeError("must be actions per second from 0 (as fast as "
+                                         f"possible) to 20, got {text!r}")
+    return value
 
 
 def int_list(text: str, what: str) -> list[int]:
@@ -28,6 +75,8 @@ def int_list(text: str, what: str) -> list[int]:
         raise UsageError(f"--{what} must be comma-separated integers, got {text!r}") from None
     if not values:
         raise UsageError(f"--{what} must name at least one integer")
+    if min(values) < 0:
+        raise UsageError(f"--{what} must be integers >= 0, got {min(values)}")
     return values
 
 
@@ -37,8 +86,10 @@ def writable_path(path: str | None, flag: str) -> Path | None:
         return None
     p = Path(path)
     parent = p.parent if str(p.parent) else Path(".")
-    if p.is_dir():
+    if p.is_dir() or path.endswith(os.sep):
         raise UsageError(f"{flag} {path} is a folder; give a file path")
+    if p.exists() and not p.is_file():
+        raise UsageError(f"{flag} {path} is not a regular file; give a file path")
     if not parent.is_dir():
         raise UsageError(f"{flag} {path}: folder {parent} does not exist")
     if not os.access(parent, os.W_OK) or (p.exists() and not os.access(p, os.W_OK)):

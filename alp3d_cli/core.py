@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -17,6 +18,8 @@ from alp3d_cli.args import (
     UsageError,
     add_agent_arguments,
     agent_config_from_args,
+    count,
+    index,
     int_list,
     writable_path,
 )
@@ -24,6 +27,7 @@ from alp3d_core.config import VARIANTS
 from alp3d_core.e3.benchmark import run_e3, variant_configs
 from alp3d_core.e3.tables import e3_table
 from alp3d_core.e3.verify import run_verify, table, verdicts
+from alp3d_core.files import atomic_write_text
 from alp3d_core.robot import build_scene
 from alp3d_core.training.calibration import calibration_traces, drift_at_step5
 from alp3d_core.training.latent import train_latent
@@ -47,7 +51,7 @@ def _cmd_verify(a: argparse.Namespace) -> int:
     r = run_verify(seed=a.seed)
     print(table(r))
     if out is not None:
-        out.write_text(json.dumps(r, indent=2))
+        atomic_write_text(out, json.dumps(r, indent=2))
         print(f"wrote {out}")
     return 0 if all(verdicts(r).values()) else 1
 
@@ -61,10 +65,14 @@ def _cmd_e3(a: argparse.Namespace) -> int:
     seeds = int_list(a.seeds, "seeds")
     if a.episodes < 1:
         raise UsageError(f"--episodes must be a positive integer, got {a.episodes}")
-    if a.workers < 1:
-        raise UsageError(f"--workers must be a positive integer, got {a.workers}")
+    cap = a.workers_max or os.cpu_count() or 1
+    if a.workers > cap:
+        raise UsageError(f"--workers {a.workers} is more than {cap} (the CPU count); a worker "
+                         "per CPU is the fastest; --workers-max N allows more")
     out = writable_path(a.out, "--out")
     plot = writable_path(a.plot, "--plot")
+    if plot is not None and plot.suffix.lower() not in (".png", ".pdf", ".svg"):
+        raise UsageError(f"--plot {plot}: give a .png, .pdf or .svg file")
     plot_figure = _figure_plotter() if plot is not None else None
     base = agent_config_from_args(a)
     configs = variant_configs(base, variants)
@@ -82,7 +90,7 @@ def _cmd_e3(a: argparse.Namespace) -> int:
         bar.close()
     print(e3_table(doc))
     if out is not None:
-        out.write_text(json.dumps(doc, indent=1))
+        atomic_write_text(out, json.dumps(doc, indent=1))
         print(f"wrote {out}")
     if plot is not None and plot_figure is not None:
         plot_figure(doc, plot)
@@ -143,14 +151,16 @@ def register(sub: Any) -> None:
     """Add the core's subcommands to the ``alp3d`` parser."""
     v = sub.add_parser("verify", help="the paper's Phase 0-1 checks")
     v.add_argument("--json", help="write the figures to this JSON file")
-    v.add_argument("--seed", type=int, default=0)
+    v.add_argument("--seed", type=index, default=0)
     v.set_defaults(func=_cmd_verify)
     e = sub.add_parser("e3", help="run the E3 benchmark")
     e.add_argument("--variants", default="greedy,greedy-memory,mcts-d1,3d-alp",
                    help=f"comma-separated, from: {', '.join(VARIANTS)}")
     e.add_argument("--seeds", default="0,1,2")
-    e.add_argument("--episodes", type=int, default=30, help="episodes per seed")
-    e.add_argument("--workers", type=int, default=1, help="worker processes")
+    e.add_argument("--episodes", type=count, default=30, help="episodes per seed")
+    e.add_argument("--workers", type=count, default=1, help="worker processes (at most the "
+                   "CPU count, or --workers-max)")
+    e.add_argument("--workers-max", type=count, help="allow more workers than CPUs")
     e.add_argument("--out", help="results JSON (E3.md's shape)")
     e.add_argument("--plot", help="per-step success figure (PNG)")
     e.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -158,14 +168,14 @@ def register(sub: Any) -> None:
     e.set_defaults(func=_cmd_e3)
     t = sub.add_parser("train-wm", help="train the latent world model")
     t.add_argument("--out", help="checkpoint path (default: the one shipped in the package)")
-    t.add_argument("--steps", type=int)
-    t.add_argument("--scenes", type=int, help="E3 scenes to render training frames in")
-    t.add_argument("--batch", type=int)
-    t.add_argument("--seed", type=int)
+    t.add_argument("--steps", type=count)
+    t.add_argument("--scenes", type=count, help="E3 scenes to render training frames in")
+    t.add_argument("--batch", type=count)
+    t.add_argument("--seed", type=index)
     t.add_argument("--quiet", action="store_true")
     t.set_defaults(func=_cmd_train_wm)
     c = sub.add_parser("calibrate-alpha", help="line search of the anchor blend (paper Eq. 2)")
     c.add_argument("--checkpoint", help="a latent checkpoint (default: the shipped one)")
-    c.add_argument("--episodes", type=int, default=5, help="held-out calibration episodes")
-    c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--episodes", type=count, default=5, help="held-out calibration episodes")
+    c.add_argument("--seed", type=index, default=0)
     c.set_defaults(func=_cmd_calibrate_alpha)

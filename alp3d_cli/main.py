@@ -8,8 +8,10 @@ reported in one line before any work starts.
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
 from alp3d_cli import core
 from alp3d_core.errors import Alp3dError
@@ -26,10 +28,19 @@ def _viz_commands() -> bool:
     return True
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with a bad argument reported in one line (no usage block): the line names
+    the argument, the value and what is accepted; ``-h`` shows the usage."""
+
+    def error(self, message: str) -> NoReturn:
+        message = re.sub(r"^argument (\S+?)(/\S+)?: (must|is)", r"\1 \3", message)
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
 def parser() -> argparse.ArgumentParser:
     """The ``alp3d`` argument parser with every available subcommand."""
-    p = argparse.ArgumentParser(prog="alp3d", description="3D-Anchored Lookahead Planning "
-                                "for a MuJoCo Franka Panda, and its visual debugger.")
+    p = _Parser(prog="alp3d", description="3D-Anchored Lookahead Planning "
+                "for a MuJoCo Franka Panda, and its visual debugger.")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     core.register(sub)
     if _viz_commands():
@@ -41,7 +52,10 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``alp3d`` console script."""
-    args = parser().parse_args(argv)
+    try:
+        args = parser().parse_args(argv)
+    except SystemExit as exc:  # -h, or a bad argument already reported in one line
+        return exc.code if isinstance(exc.code, int) else 2
     try:
         return int(args.func(args))
     except Alp3dError as exc:

@@ -16,8 +16,17 @@ import time
 from pathlib import Path
 from typing import Any
 
-from alp3d_cli.args import add_agent_arguments, agent_config_from_args, writable_path
+from alp3d_cli.args import (
+    add_agent_arguments,
+    agent_config_from_args,
+    count,
+    index,
+    port,
+    speed,
+    writable_path,
+)
 from alp3d_core.errors import Alp3dError
+from alp3d_core.files import atomic_write_text
 
 __all__ = ["register"]
 
@@ -104,13 +113,17 @@ def _cmd_bench(a: argparse.Namespace) -> int:
 
     out = writable_path(a.json, "--json")
     readme = Path(a.readme) if a.readme else None
+    if readme is not None and not readme.is_file():
+        raise Alp3dError(f"--readme {readme}: no such file (the table goes into an existing "
+                         "README's performance section)")
+    writable_path(a.readme, "--readme")
     t = time.perf_counter()
     r = run_bench(quick=a.quick, progress=lambda s: print(f"… {s}", flush=True))
     r["bench_s"] = time.perf_counter() - t
     text = table(r)
     print(text)
     if out is not None:
-        out.write_text(json.dumps(r, indent=1))
+        atomic_write_text(out, json.dumps(r, indent=1))
         print(f"wrote {out}")
     if readme is not None:
         write_readme(readme, text + f"\n\nCommand: `alp3d bench{' --quick' if a.quick else ''}`"
@@ -124,12 +137,12 @@ def register(sub: Any) -> None:
     p = sub.add_parser("live", help="watch the planner in the browser (viser)")
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default: local only)")
     p.add_argument("--expose", action="store_true", help="allow a --host beyond this machine")
-    p.add_argument("--port", type=int, default=8080)
+    p.add_argument("--port", type=port, default=8080)
     p.add_argument("--variant", default="3d-alp")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--episode", type=int, default=0)
+    p.add_argument("--seed", type=index, default=0)
+    p.add_argument("--episode", type=index, default=0)
     p.add_argument("--results", help="an E3 results file: browse and replay its failures")
-    p.add_argument("--speed", type=float, default=1.0,
+    p.add_argument("--speed", type=speed, default=1.0,
                    help="physical actions per second while playing (0: as fast as possible)")
     start = p.add_mutually_exclusive_group()
     start.add_argument("--paused", action="store_true",
@@ -141,12 +154,12 @@ def register(sub: Any) -> None:
     p.set_defaults(func=_cmd_live)
     r = sub.add_parser("record", help="record E3 episodes to a rerun .rrd file")
     r.add_argument("--variant", default="3d-alp")
-    r.add_argument("--seed", type=int, default=0)
-    r.add_argument("--episode", type=int, default=0, help="first episode index")
-    r.add_argument("--episodes", type=int, default=1, help="how many episodes")
+    r.add_argument("--seed", type=index, default=0)
+    r.add_argument("--episode", type=index, default=0, help="first episode index")
+    r.add_argument("--episodes", type=count, default=1, help="how many episodes")
     r.add_argument("--out", help="recordings/NAME.rrd")
     r.add_argument("--no-frames", action="store_true", help="leave real camera frames out")
-    r.add_argument("--imagined-every", type=int, default=1,
+    r.add_argument("--imagined-every", type=index, default=1,
                    help="show every k-th imagined frame (MuJoCo world model); 0 keeps "
                         "imagined pixels out of the file altogether")
     r.add_argument("--quiet", action="store_true")
@@ -155,12 +168,12 @@ def register(sub: Any) -> None:
     p = sub.add_parser("replay", help="open a recording in rerun's viewer")
     p.add_argument("file")
     p.add_argument("--web", action="store_true", help="serve rerun's web viewer on 127.0.0.1")
-    p.add_argument("--port", type=int, default=9090, help="web viewer port")
-    p.add_argument("--grpc-port", type=int, default=9876, help="port rerun serves the data on")
+    p.add_argument("--port", type=port, default=9090, help="web viewer port")
+    p.add_argument("--grpc-port", type=port, default=9876, help="port rerun serves the data on")
     p.set_defaults(func=_cmd_replay)
     i = sub.add_parser("inspect", help="load a recording into the viser debugger")
     i.add_argument("file")
-    i.add_argument("--port", type=int, default=8080)
+    i.add_argument("--port", type=port, default=8080)
     i.set_defaults(func=_cmd_inspect)
     p = sub.add_parser("bench", help="measure speed and scale")
     p.add_argument("--json", help="write the figures to this JSON file")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import operator
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
@@ -16,6 +17,10 @@ from typing import Any, TypeVar
 from alp3d_core.errors import ConfigError, choices
 
 __all__ = [
+    "MAX_BRANCHING",
+    "MAX_BUDGET_SIMS",
+    "MAX_DEPTH",
+    "MAX_NODES",
     "SAMPLERS",
     "SCORERS",
     "VARIANTS",
@@ -24,11 +29,18 @@ __all__ = [
     "MCTSConfig",
     "SamplerConfig",
     "SceneConfig",
+    "check_run",
     "config_from_dict",
     "config_to_dict",
 ]
 
 Vec3 = tuple[float, float, float]
+# Upper bounds of the planner settings: beyond them one cycle stalls for minutes or the tree
+# outgrows memory, whatever the world model.
+MAX_DEPTH = 12
+MAX_BRANCHING = 64
+MAX_BUDGET_SIMS = 1_000_000
+MAX_NODES = 4_000_000
 VARIANTS = ("greedy", "greedy-memory", "mcts-d1", "3d-alp", "cem-memory")
 SCORERS = ("exact", "hybrid", "semantic", "latent")
 WORLD_MODELS = ("geometric", "mujoco", "latent")
@@ -51,9 +63,12 @@ def _finite(owner: str, name: str, value: float, *, low: float | None = None,
         raise ConfigError(owner, name, value, "a finite number " + " and ".join(bound))
 
 
-def _positive_int(owner: str, name: str, value: int, low: int = 1) -> None:
-    if not isinstance(value, int) or isinstance(value, bool) or value < low:
-        raise ConfigError(owner, name, value, f"an integer >= {low}")
+def _positive_int(owner: str, name: str, value: int, low: int = 1,
+                  high: int | None = None) -> None:
+    if not isinstance(value, int) or isinstance(value, bool) or value < low or (
+            high is not None and value > high):
+        bound = f"an integer >= {low}" + ("" if high is None else f" and <= {high:,}")
+        raise ConfigError(owner, name, value, bound)
 
 
 def _vec(owner: str, name: str, value: tuple[float, ...], n: int) -> None:
@@ -189,15 +204,21 @@ class MCTSConfig:
     hold_when_no_gain: bool = True
     zero_action_eps: float = 1e-6  # |dq| (rad, inf-norm) under which an action is "stay still"
     rescore_tolerance_m: float = 1e-3  # goal moves beyond this: kept nodes are re-scored
+    # A safety limit, not a planning mechanism: once the tree holds this many nodes it stops
+    # expanding (an E3 episode makes a few thousand), so that no setting can exhaust memory;
+    # about 0.5 kB a node.
+    max_nodes: int = 1_000_000
 
     def __post_init__(self) -> None:
         o = "MCTSConfig"
-        _positive_int(o, "depth", self.depth)
-        _positive_int(o, "branching", self.branching)
-        _finite(o, "c", self.c, low=0.0)
-        _positive_int(o, "budget_sims", self.budget_sims)
+        _positive_int(o, "depth", self.depth, high=MAX_DEPTH)
+        _positive_int(o, "branching", self.branching, high=MAX_BRANCHING)
+        _finite(o, "c", self.c, low=0.0, high=100.0)
+        _positive_int(o, "budget_sims", self.budget_sims, high=MAX_BUDGET_SIMS)
         if self.budget_seconds is not None:
-            _finite(o, "budget_seconds", self.budget_seconds, low=0.0, strict_low=True)
+            _finite(o, "budget_seconds", self.budget_seconds, low=0.0, high=600.0,
+                    strict_low=True)
+        _positive_int(o, "max_nodes", self.max_nodes, high=MAX_NODES)
         _finite(o, "zero_action_eps", self.zero_action_eps, low=0.0)
         _finite(o, "rescore_tolerance_m", self.rescore_tolerance_m, low=0.0)
 
@@ -280,3 +301,18 @@ def config_from_dict(cls: type[_T], data: Mapping[str, Any]) -> _T:
             value = tuple(value)
         kwargs[key] = value
     return cls(**kwargs)
+
+
+def check_run(seed: object, episode: object) -> tuple[int, int]:
+    """A run's seed and episode as non-negative integers, or a :class:`ConfigError` naming
+    the one that is not (from the command line, the GUI, a results file alike)."""
+    out = []
+    for name, value in (("seed", seed), ("episode", episode)):
+        try:
+            number = operator.index(value)  # type: ignore[arg-type]
+        except TypeError:
+            number = -1
+        if isinstance(value, bool) or not 0 <= number < 2**63:
+            raise ConfigError("run", name, value, "an integer >= 0")
+        out.append(number)
+    return out[0], out[1]

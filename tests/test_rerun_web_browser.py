@@ -45,7 +45,7 @@ def test_web_viewer_loads_the_sample(tmp_path: Path) -> None:
             page.locator("canvas").first.wait_for(timeout=60_000)
             time.sleep(15)  # the wasm viewer decodes the recording
             ARTIFACTS.mkdir(exist_ok=True)
-            page.screenshot(path=str(ARTIFACTS / "rerun_web.png"))
+            page.screenshot(path=str(ARTIFACTS / "rerun_web.png"), timeout=90_000)
             assert "rerun" in page.title().lower()
             # The viewer fetched the recording from rerun's server (the UI itself is a canvas).
             assert streamed and all(200 <= s < 300 for s in streamed), streamed

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from alp3d_core.config import AgentConfig, MCTSConfig, SceneConfig, config_to_dict
+from alp3d_core.config import AgentConfig, MCTSConfig, SceneConfig, check_run, config_to_dict
 from alp3d_core.e3.factories import make_agent
 from alp3d_core.e3.protocol import MIDPOINT, OCCLUDE_AFTER_STEP, OCCLUDED, STEPS, goal_parts
 from alp3d_core.e3.targets import EpisodeTargets, episode_rng, sample_targets
@@ -113,7 +113,7 @@ class EpisodeRunner:
                  scene_config: SceneConfig | None = None, sinks: Sequence[EventSink] = (),
                  scene: E3Scene | None = None, targets: EpisodeTargets | None = None) -> None:
         self.config = config
-        self.seed, self.episode = int(seed), int(episode)
+        self.seed, self.episode = check_run(seed, episode)
         self.scene = scene or build_scene(scene_config)
         self.bridge = KinematicBridge(self.scene)
         self.targets = targets or sample_targets(self.scene, seed, episode, self.bridge)

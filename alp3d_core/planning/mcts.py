@@ -196,7 +196,7 @@ class MCTSPlanner:
         path = [node]
         while True:
             if num_children[node] == 0:
-                if depth[node] < horizon:
+                if depth[node] < horizon and len(t) < self.config.max_nodes:
                     node = self._expand(node)
                     path.append(node)
                 value = score[node]

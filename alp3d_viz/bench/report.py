@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from alp3d_core.files import atomic_write_text
 from alp3d_viz.bench.measure import PAPER
 
 __all__ = ["table", "write_readme"]
@@ -96,4 +97,4 @@ def write_readme(path: Path, text: str) -> None:
         content += f"\n\n## Performance\n\n{start}\n{end}\n"
     head, rest = content.split(start, 1)
     _, tail = rest.split(end, 1)
-    path.write_text(f"{head}{start}\n{text}\n{end}{tail}")
+    atomic_write_text(path, f"{head}{start}\n{text}\n{end}{tail}")

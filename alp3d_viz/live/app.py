@@ -17,7 +17,7 @@ import numpy as np
 import viser
 from numpy.typing import NDArray
 
-from alp3d_core.config import AgentConfig
+from alp3d_core.config import AgentConfig, check_run
 from alp3d_core.errors import Alp3dError
 from alp3d_core.planning import TreeSnapshot
 from alp3d_core.robot import E3Scene, build_scene
@@ -141,10 +141,10 @@ class LiveApp:
             for h in (self.inspect_tab.min_visits, self.inspect_tab.max_depth,
                       self.inspect_tab.whole_tree):
                 h.on_update(lambda _e: self._options_changed())
-            self.inspect_tab.find.on_click(
-                lambda _e: self.select_node(int(self.inspect_tab.find_id.value)))
         self.inspector = Inspector(self.server, self.scene, self.inspect_tab, self.session,
                                    self.view)
+        self.inspect_tab.find.on_click(lambda _e: self.inspector.find(
+            self.inspect_tab.find_id.value, self._snap))
         with tabs.add_tab("Why"):
             self.why_md = gui.add_markdown("No choice made yet.")
         with tabs.add_tab("E3"):
@@ -157,25 +157,28 @@ class LiveApp:
 
     def _apply_settings(self) -> None:
         tab = self.planner_tab
-        try:
-            new = tab.config(self.session.config)
+        try:  # every value, however it arrived (a raw websocket message too), is checked
+            new, seed, episode = tab.values(self.session.config)
         except Alp3dError as exc:
             tab.message.content = f"not applied: {exc}"
             return
-        tab.message.content = self.session.configure(new, seed=int(tab.seed.value),
-                                                     episode=int(tab.episode.value))
+        tab.message.content = self.session.configure(new, seed=seed, episode=episode)
 
     def replay_failure(self, index: int) -> None:
         """Replay a failed case exactly, paused at the start of its failing step."""
         f = self.failures[index]
+        try:
+            seed, episode = check_run(f.get("seed"), f.get("episode"))
+        except Alp3dError as exc:
+            self.planner_tab.message.content = f"not replayed: the results file's {exc}"
+            return
         cfg = self.failure_configs.get(f["variant"])
         if cfg is None:
             self.planner_tab.message.content = (f"not replayed: the results file has no config "
                                                 f"for {f['variant']}")
             return
-        self.session.configure(cfg, seed=int(f["seed"]), episode=int(f["episode"]))
-        self.session.restart(seed=int(f["seed"]), episode=int(f["episode"]),
-                             pause_at_step=int(f["step"]))
+        self.session.configure(cfg, seed=seed, episode=episode)
+        self.session.restart(seed=seed, episode=episode, pause_at_step=int(f["step"]))
 
     def session_pause(self, reason: str) -> None:
         """Pause the session (a breakpoint fired)."""

@@ -13,20 +13,34 @@ __all__ = ["failure_label", "load_failures"]
 
 
 def load_failures(path: str | Path) -> tuple[list[dict[str, Any]], dict[str, AgentConfig]]:
-    """Failures and per-variant configs of an E3 results file (E3.md's shape)."""
+    """Failures and per-variant configs of an E3 results file (E3.md's shape); anything
+    else is refused in one line that says what the file lacks."""
     p = Path(path)
+    what = (f"--results {p} is not an E3 results file (alp3d e3 --out): it needs "
+            "\"protocol\": \"E3\", a \"failures\" list of {variant, seed, episode, step} and "
+            "\"config\": {\"variants\": {name: settings}}")
+    if p.is_dir():
+        raise Alp3dError(f"--results {p} is a folder; give an E3 results file")
     try:
         doc = json.loads(p.read_text())
     except FileNotFoundError:
         raise Alp3dError(f"--results {p}: no such file") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise Alp3dError(f"--results {p} is not an E3 results file (JSON): {exc}") from None
-    if not isinstance(doc, dict) or doc.get("protocol") != "E3" or "failures" not in doc:
-        raise Alp3dError(f"--results {p} is not an E3 results file: it needs "
-                         "\"protocol\": \"E3\" and a \"failures\" list (alp3d e3 --out)")
-    configs = {v: config_from_dict(AgentConfig, c)
-               for v, c in doc.get("config", {}).get("variants", {}).items()}
-    return list(doc["failures"]), configs
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise Alp3dError(f"{what}; reading it failed: {exc}") from None
+    if not isinstance(doc, dict) or doc.get("protocol") != "E3":
+        raise Alp3dError(what)
+    failures, config = doc.get("failures"), doc.get("config", {})
+    variants = config.get("variants", {}) if isinstance(config, dict) else None
+    if not isinstance(failures, list) or not isinstance(variants, dict) or not all(
+            isinstance(f, dict) and {"variant", "seed", "episode", "step"} <= set(f)
+            for f in failures):
+        raise Alp3dError(what)
+    configs = {}
+    for v, c in variants.items():
+        if not isinstance(c, dict):
+            raise Alp3dError(f"{what}; the settings of {v!r} are not an object")
+        configs[v] = config_from_dict(AgentConfig, c)
+    return list(failures), configs
 
 
 def failure_label(i: int, f: dict[str, Any]) -> str:

@@ -71,6 +71,14 @@ class Inspector:
         self._imagine = MuJoCoWorldModel(scene, hw=scene.config.wrist_hw)
         self.selected: int | None = None
 
+    def find(self, value: object, snap: TreeSnapshot | None) -> None:
+        """Show the node whose id a user typed (anything not a node id is named)."""
+        node = int(value) if isinstance(value, float) and value.is_integer() else value
+        if snap is None or not isinstance(node, int) or isinstance(node, bool) or node < 0:
+            self.clear(f"no node {value!r} to show: node ids are integers >= 0 of the tree")
+        else:
+            self.show(snap, node)
+
     def clear(self, message: str) -> None:
         """Show nothing selected, with ``message`` saying why."""
         self.selected = None

@@ -10,12 +10,21 @@ from typing import Any
 import numpy as np
 import viser
 
-from alp3d_core.config import SCORERS, VARIANTS, WORLD_MODELS, AgentConfig
+from alp3d_core.config import SCORERS, VARIANTS, WORLD_MODELS, AgentConfig, check_run
+from alp3d_core.errors import Alp3dError
 from alp3d_viz.live.failures import failure_label
 from alp3d_viz.live.view_state import BREAKPOINTS
 from alp3d_viz.session import GRANULARITIES, Rewindable, Session
 
 __all__ = ["PlannerTab", "RunTab", "build_failures_tab", "build_planner_tab", "build_run_tab"]
+
+def _whole(value: object) -> Any:
+    """A GUI number as an int when it is whole; anything else is passed on as it is, for
+    the config's validation to refuse by name (NaN, 2.5, 1e12)."""
+    if isinstance(value, float) and value.is_integer():
+        return int(value)
+    return value
+
 
 _STEP_LABELS = {"simulation": "Step one simulation", "cycle": "Step one planning cycle",
                 "action": "Step one physical action", "step": "Step one E3 step",
@@ -83,11 +92,24 @@ class PlannerTab:
     episode: viser.GuiNumberHandle[int]
     message: viser.GuiMarkdownHandle
 
+    def values(self, base: AgentConfig) -> tuple[AgentConfig, int, int]:
+        """(settings, seed, episode) from the tab, checked by the core's validation; an
+        :class:`~alp3d_core.errors.Alp3dError` names the first value that is not allowed."""
+        try:
+            config = self.config(base)
+        except (TypeError, ValueError, OverflowError) as exc:
+            if isinstance(exc, Alp3dError):
+                raise
+            raise Alp3dError(f"a planner field holds a value that is not a number: {exc}") \
+                from None
+        seed, episode = check_run(_whole(self.seed.value), _whole(self.episode.value))
+        return config, seed, episode
+
     def config(self, base: AgentConfig) -> AgentConfig:
         """``base`` with the tab's values (the configs validate them)."""
         mcts = dataclasses.replace(
-            base.mcts, depth=int(self.depth.value), branching=int(self.branching.value),
-            c=float(self.c.value), budget_sims=int(self.budget.value),
+            base.mcts, depth=_whole(self.depth.value), branching=_whole(self.branching.value),
+            c=float(self.c.value), budget_sims=_whole(self.budget.value),
             f1_max_q=self.fixes[0].value, f2_reset_depths=self.fixes[1].value,
             f3_max_backup=self.fixes[2].value, f4_small_c=self.fixes[3].value)
         return dataclasses.replace(base, variant=self.variant.value, mcts=mcts,

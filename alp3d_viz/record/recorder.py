@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 import sys
 from pathlib import Path
@@ -12,6 +13,7 @@ from tqdm import tqdm
 from alp3d_core.config import AgentConfig
 from alp3d_core.e3 import STEPS, EpisodeResult, EpisodeRunner
 from alp3d_core.errors import Alp3dError
+from alp3d_core.files import partial_path
 from alp3d_viz.record.rerun_sink import RerunSink
 
 __all__ = ["record_episodes", "rerun_binary", "web_viewer_url"]
@@ -21,11 +23,15 @@ def record_episodes(config: AgentConfig, *, seed: int, episodes: list[int], out:
                     frames: bool = True, imagined_every: int = 1,
                     progress: bool = True) -> list[EpisodeResult]:
     """Run and record episodes into one .rrd; returns their results. Interrupted runs keep
-    every complete step (the sink flushes at each step end)."""
+    every complete step (the sink flushes at each step end); a run that completes no step
+    leaves an existing ``out`` as it was."""
     rec = rr.RecordingStream("alp3d", recording_id=f"{config.variant}-seed{seed}-"
                              f"{'-'.join(map(str, episodes))}")
     rec.set_log_time_enabled(False)  # the file is then a function of the run alone
-    rec.save(str(out))
+    # The recording grows beside the target and replaces it once it holds a complete step:
+    # an old recording is not lost to a run that fails at once.
+    partial = partial_path(out)
+    rec.save(str(partial))
     sink = RerunSink(rec, frames=frames, imagined_every=imagined_every)
     results = []
     bar = tqdm(total=len(episodes) * len(STEPS), unit="step", disable=not progress,
@@ -46,6 +52,10 @@ def record_episodes(config: AgentConfig, *, seed: int, episodes: list[int], out:
     finally:
         bar.close()
         sink.close()
+        if sink.steps_written:
+            os.replace(partial, out)
+        else:
+            partial.unlink(missing_ok=True)
     return results
 
 

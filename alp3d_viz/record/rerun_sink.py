@@ -98,6 +98,7 @@ class RerunSink(BaseSink):
         self._path: list[np.ndarray] = []
         self._episode = 0
         self._static_done = False
+        self.steps_written = 0  # complete E3 steps in the file
         self._handlers: dict[type[Event], Callable[[Any], None]] = {
             EpisodeStarted: self._episode_started, StepStarted: self._step_started,
             AnchorUpdated: self._anchor_updated, RealFrame: self._real_frame,
@@ -213,6 +214,7 @@ class RerunSink(BaseSink):
             rec.log("log", rr.TextLog(f"{' and '.join(hidden)} are occluded from now on"))
         self._flush_events()
         rec.flush()  # a crash from here on still leaves every complete step readable
+        self.steps_written += 1
 
     def _episode_ended(self, event: EpisodeEnded) -> None:
         self.rec.log("metrics/task/episode_success_rate",

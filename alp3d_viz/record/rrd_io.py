@@ -35,6 +35,8 @@ def read_events(path: str | Path) -> list[Event]:
     """
 
     p = Path(path)
+    if p.is_dir():
+        raise RecordingError(f"{p} is a folder; give a .rrd file (alp3d record --out)")
     if not p.is_file():
         raise RecordingError(f"{p}: no such file")
     try:

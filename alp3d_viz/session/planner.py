@@ -8,6 +8,7 @@ planner: it reads snapshots the worker publishes at pause points (``TreeSnapshot
 
 from __future__ import annotations
 
+import logging
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -28,6 +29,8 @@ from alp3d_viz.session.base import (
 )
 
 __all__ = ["PlannerSession"]
+
+_log = logging.getLogger("alp3d.live")
 
 @dataclass
 class _Counts:
@@ -55,6 +58,12 @@ class _Counts:
         """Counts of an episode start afresh; the session's go on."""
         self.cycles = self.simulations = self.cycle_simulations = 0
         self.in_cycle = False
+
+
+def _failure_line(exc: Exception) -> str:
+    cause = str(exc).splitlines()[0] if str(exc) else ""
+    return (f"failed: {type(exc).__name__}: {cause}; change a setting or press Restart "
+            "(details in the server log)")
 
 
 class PlannerSession(Waitable):
@@ -88,29 +97,25 @@ class PlannerSession(Waitable):
         self._thread = threading.Thread(target=self._run, name="alp3d-planner", daemon=True)
         self._thread.start()
 
-    def play(self) -> None:
-        """Run freely (at the set speed) until paused or a breakpoint fires."""
+    def _command(self, playing: bool, step_until: str | None, reason: str) -> None:
         with self._lock:
-            self._playing, self._step_until = True, None
-            self._paused_reason = ""
+            self._playing, self._step_until, self._paused_reason = playing, step_until, reason
             self._wake.notify_all()
 
+    def play(self) -> None:
+        """Run freely (at the set speed) until paused or a breakpoint fires."""
+        self._command(True, None, "")
+
     def pause(self, reason: str = "paused") -> None:
-        """Stop at the next pause point."""
-        with self._lock:
-            self._playing, self._step_until = False, None
-            self._paused_reason = reason
-            self._wake.notify_all()
+        """Stop at the next pause point (a running cycle stops at its next simulation)."""
+        self._command(False, None, reason)
 
     def step(self, granularity: str) -> None:
         """Run until the next pause point of this granularity, then pause."""
         if granularity not in GRANULARITIES:
             raise ValueError(f"unknown granularity {granularity!r}; expected one of "
                              f"{GRANULARITIES}")
-        with self._lock:
-            self._playing, self._step_until = False, granularity
-            self._paused_reason = ""
-            self._wake.notify_all()
+        self._command(False, granularity, "")
 
     def set_speed(self, actions_per_second: float) -> None:
         """While playing, wait so that at most this many physical actions happen per second
@@ -141,10 +146,8 @@ class PlannerSession(Waitable):
         """Start the (given) episode over, paused; optionally run fast to the start of a step
         and pause there (the failure browser's "replay this case")."""
         with self._lock:
-            if seed is not None:
-                self.seed = seed
-            if episode is not None:
-                self.episode = episode
+            self.seed = self.seed if seed is None else seed
+            self.episode = self.episode if episode is None else episode
             self._restart = True
             self._playing, self._step_until = False, None
             self._pause_at_step = pause_at_step
@@ -154,14 +157,12 @@ class PlannerSession(Waitable):
 
     def close(self) -> None:
         """Stop the worker thread."""
-        with self._lock:
-            self._stop = True
-            self._wake.notify_all()
+        self._stop = True
+        self._command(False, None, "closed")
         self._thread.join(timeout=5)
 
     def attach(self, sink: EventSink, reset: Callable[[], None] | None = None) -> None:
-        """Feed events to ``sink`` from the next episode on (``reset`` is unused here)."""
-        del reset
+        """Feed events to ``sink`` from the next episode on (recordings use ``reset``)."""
         with self._lock:
             self._sinks.append(sink)
 
@@ -249,10 +250,17 @@ class PlannerSession(Waitable):
                 if self._stop:
                     return
                 self._restart = False
-                runner = self._new_runner()
-                self._runner = runner
-            self._publish(runner)
-            result = self._drive(runner)
+            try:
+                with self._lock:
+                    runner = self._new_runner()
+                    self._runner = runner
+                self._publish(runner)
+                result = self._drive(runner)
+            except Exception as exc:  # the session outlives any failure of an episode: it logs
+                _log.error("the planning session failed", exc_info=exc)  # the traceback,
+                self._fast_forward = False  # shows the cause and waits, paused, for a command
+                self._command(False, None, _failure_line(exc))
+                continue
             if result is None:
                 continue  # restarted or stopped
             with self._lock:

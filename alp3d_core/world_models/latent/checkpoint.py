@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from alp3d_core.errors import Alp3dError, ConfigError
+from alp3d_core.files import atomic_write_bytes
 from alp3d_core.robot.scene import E3Scene
 from alp3d_core.world_models.latent.model import (
     LatentConfig,
@@ -36,7 +37,7 @@ def save_checkpoint(path: Path, encoder: Any, predictor: Any, cfg: LatentConfig,
               "sha256": hashlib.sha256(weights).hexdigest(),
               "history": list(info.get("history", []))[-5:]}
     blob = json.dumps(header).encode()
-    path.write_bytes(len(blob).to_bytes(8, "little") + blob + weights)
+    atomic_write_bytes(path, len(blob).to_bytes(8, "little") + blob + weights)
 
 
 def load_checkpoint(path: Path) -> tuple[Any, Any, LatentConfig, dict[str, Any]]:

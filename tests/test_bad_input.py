@@ -1,0 +1,114 @@
+"""Bad input gets one clear line and changes nothing: command-line values, GUI values however
+they arrive (a raw websocket update sets a handle's value directly), and a failing episode
+does not stop the live planner."""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from alp3d_core import AgentConfig, MCTSConfig
+from alp3d_viz.live.app import LiveApp
+from tests.browser import free_port
+
+CASES = [
+    (["e3", "--seeds", "-1"], "--seeds must be integers >= 0"),
+    (["verify", "--seed", "-1"], "--seed must be an integer >= 0"),
+    (["record", "--seed", "-1", "--out", "x.rrd"], "--seed must be an integer >= 0"),
+    (["record", "--episode", "-1", "--out", "x.rrd"], "--episode must be an integer >= 0"),
+    (["record", "--episodes", "0", "--out", "x.rrd"], "--episodes must be a positive integer"),
+    (["live", "--seed", "-1"], "--seed must be an integer >= 0"),
+    (["live", "--port", "70000"], "--port must be a port from 1 to 65535"),
+    (["live", "--port", "-1"], "--port must be a port from 1 to 65535"),
+    (["live", "--speed", "nan"], "--speed must be actions per second"),
+    (["live", "--speed", "-1"], "--speed must be actions per second"),
+    (["e3", "--workers", "100000"], "the CPU count"),
+    (["e3", "--plot", "out.xyz"], "give a .png, .pdf or .svg file"),
+    (["bench", "--readme", "missing.md"], "--readme missing.md: no such file"),
+    (["calibrate-alpha", "--episodes", "0"], "--episodes must be a positive integer"),
+    (["e3", "--sims", "1000000000000"], "MCTSConfig.budget_sims"),
+    (["e3", "--depth", "40"], "MCTSConfig.depth = 40"),
+    (["e3", "--out", "/dev/full"], "is not a regular file"),
+    (["e3", "--out", "somewhere/"], "is a folder"),
+    (["live", "--results", "."], "is a folder; give an E3 results file"),
+    (["live", "--results", "five.json"], "is not an E3 results file"),
+    (["live", "--results", "abc.json"], "is not an E3 results file"),
+    (["inspect", "."], "is a folder; give a .rrd file"),
+    (["verify", "--gl", "bogus"], "MUJOCO_GL='bogus' is not a rendering backend"),
+]
+
+
+@pytest.mark.parametrize(("args", "needle"), CASES)
+def test_bad_command_line_gets_one_line(args: list[str], needle: str, tmp_path: Path) -> None:
+    (tmp_path / "five.json").write_text('{"protocol": "E3", "failures": 5}')
+    (tmp_path / "abc.json").write_text('["abc"]')
+    gl = "egl"
+    if args[1:] == ["--gl", "bogus"]:  # the environment, not a flag
+        args, gl = args[:1], "bogus"
+    before = {p: p.read_bytes() for p in tmp_path.iterdir()}
+    out = subprocess.run([sys.executable, "-m", "alp3d_cli", *args], capture_output=True,
+                         text=True, cwd=tmp_path, timeout=120, check=False,
+                         env={**os.environ, "MUJOCO_GL": gl})
+    assert out.returncode == 2, out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], out.stderr
+    assert "Traceback" not in out.stderr and out.stdout == ""
+    assert {p: p.read_bytes() for p in tmp_path.iterdir()} == before  # nothing written
+
+
+@pytest.fixture(scope="module")
+def app() -> LiveApp:
+    a = LiveApp(AgentConfig(mcts=MCTSConfig(budget_sims=32)), port=free_port(),
+                start_playing=False)
+    yield a
+    a.close()
+
+
+def _wait(predicate, timeout: float = 30.0) -> bool:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if predicate():
+            return True
+        time.sleep(0.02)
+    return False
+
+
+@pytest.mark.parametrize(("field", "value", "needle"), [
+    ("seed", -1, "run.seed = -1"),
+    ("episode", -3, "run.episode = -3"),
+    ("budget", 1e12, "MCTSConfig.budget_sims"),
+    ("c", math.nan, "MCTSConfig.c = nan"),
+    ("depth", 99, "MCTSConfig.depth = 99"),
+])
+def test_raw_gui_values_are_refused_and_the_planner_goes_on(app: LiveApp, field: str,
+                                                            value: float, needle: str) -> None:
+    tab = app.planner_tab
+    before = app.session.config, app.session.seed, app.session.episode
+    original = getattr(tab, field).value
+    getattr(tab, field).value = value  # what a raw websocket update does, past the page's clamps
+    try:
+        app._apply_settings()
+        assert tab.message.content.startswith("not applied") and needle in tab.message.content
+        assert (app.session.config, app.session.seed, app.session.episode) == before
+    finally:
+        getattr(tab, field).value = original
+    cycles = app.session.status().cycles
+    app.session.step("cycle")
+    assert _wait(lambda: app.session.status().cycles == cycles + 1)
+
+
+def test_a_failing_episode_leaves_a_usable_paused_session(app: LiveApp) -> None:
+    # Past every check (the way a bug would): the worker's episode fails at once.
+    app.session.configure(app.session.config, seed=-5)
+    assert _wait(lambda: app.session.status().paused_reason.startswith("failed: ConfigError"))
+    assert "run.seed = -5" in app.session.status().paused_reason
+    assert not app.session.status().running
+    app.session.restart(seed=0)
+    app.session.step("cycle")
+    assert _wait(lambda: app.session.status().cycles >= 1 and app.session.seed == 0)
