@@ -8,14 +8,13 @@ import math
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 
 from alp3d_core import AgentConfig, MCTSConfig
 from alp3d_viz.live.app import LiveApp
-from tests.browser import free_port
+from tests.browser import free_port, wait_until
 
 CASES = [
     (["e3", "--seeds", "-1"], "--seeds must be integers >= 0"),
@@ -70,14 +69,6 @@ def app() -> LiveApp:
     a.close()
 
 
-def _wait(predicate, timeout: float = 30.0) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if predicate():
-            return True
-        time.sleep(0.02)
-    return False
-
 
 @pytest.mark.parametrize(("field", "value", "needle"), [
     ("seed", -1, "run.seed = -1"),
@@ -100,15 +91,15 @@ def test_raw_gui_values_are_refused_and_the_planner_goes_on(app: LiveApp, field:
         getattr(tab, field).value = original
     cycles = app.session.status().cycles
     app.session.step("cycle")
-    assert _wait(lambda: app.session.status().cycles == cycles + 1)
+    assert wait_until(lambda: app.session.status().cycles == cycles + 1)
 
 
 def test_a_failing_episode_leaves_a_usable_paused_session(app: LiveApp) -> None:
     # Past every check (the way a bug would): the worker's episode fails at once.
     app.session.configure(app.session.config, seed=-5)
-    assert _wait(lambda: app.session.status().paused_reason.startswith("failed: ConfigError"))
+    assert wait_until(lambda: app.session.status().paused_reason.startswith("failed: ConfigError"))
     assert "run.seed = -5" in app.session.status().paused_reason
     assert not app.session.status().running
     app.session.restart(seed=0)
     app.session.step("cycle")
-    assert _wait(lambda: app.session.status().cycles >= 1 and app.session.seed == 0)
+    assert wait_until(lambda: app.session.status().cycles >= 1 and app.session.seed == 0)

@@ -11,7 +11,7 @@ import pytest
 
 from alp3d_core import AgentConfig, Alp3dError, MCTSConfig
 from alp3d_viz.live.app import LiveApp
-from tests.browser import browser_context, free_port
+from tests.browser import browser_context, free_port, wait_until
 
 pytestmark = pytest.mark.browser
 ARTIFACTS = Path(__file__).resolve().parent.parent / "artifacts"
@@ -25,14 +25,6 @@ def app() -> LiveApp:
     a.close()
 
 
-def _wait(predicate, timeout: float = 30.0) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if predicate():
-            return True
-        time.sleep(0.05)
-    return False
-
 
 def test_step_button_advances_planner_and_draws_tree(app: LiveApp) -> None:
     with browser_context() as ctx:
@@ -40,11 +32,11 @@ def test_step_button_advances_planner_and_draws_tree(app: LiveApp) -> None:
         page.goto(app.url)
         page.get_by_text("Step one planning cycle").wait_for(timeout=60_000)
         page.locator("canvas").first.wait_for(timeout=60_000)
-        assert _wait(lambda: len(app.server.get_clients()) >= 1)
+        assert wait_until(lambda: len(app.server.get_clients()) >= 1)
         before = app.session.status().cycles
         page.get_by_text("Step one planning cycle").click()
-        assert _wait(lambda: app.session.status().cycles > before), "the click did nothing"
-        assert _wait(lambda: app.tree._snap is not None and app.tree._drawn.size > 1)
+        assert wait_until(lambda: app.session.status().cycles > before), "the click did nothing"
+        assert wait_until(lambda: app.tree._snap is not None and app.tree._drawn.size > 1)
         _, snap = app.session.snapshot()
         assert snap is not None and snap.size > 1
         time.sleep(1.5)  # let the browser draw the new tree before the screenshot
@@ -67,14 +59,14 @@ def test_several_tabs_and_closing_one(app: LiveApp) -> None:
         for p in pages:
             p.goto(app.url)
             p.get_by_text("Step one physical action").wait_for(timeout=60_000)
-        assert _wait(lambda: len(app.server.get_clients()) >= 2)
+        assert wait_until(lambda: len(app.server.get_clients()) >= 2)
         app.session.play()
         pages[0].close()  # a tab goes away mid-planning
         before = app.session.status().total_simulations
-        assert _wait(lambda: app.session.status().total_simulations > before + 50)
+        assert wait_until(lambda: app.session.status().total_simulations > before + 50)
         app.session.pause()
         pages[1].get_by_text("Step one physical action").click()
-        assert _wait(lambda: app.session.status().last_point == "action")
+        assert wait_until(lambda: app.session.status().last_point == "action")
 
 
 def test_busy_port_is_refused_by_name() -> None:

@@ -17,21 +17,13 @@ from alp3d_core import AgentConfig, MCTSConfig
 from alp3d_core.e3 import EpisodeRunner
 from alp3d_viz.live.app import LiveApp
 from alp3d_viz.live.tree_view import CHUNK, TreeOptions, TreeView
-from tests.browser import browser_context, free_port
+from tests.browser import browser_context, free_port, wait_until
 
 pytestmark = pytest.mark.browser
 # UCB1's c (F4 off) spreads the search: one cycle of 3,000 simulations grows ~15,000 nodes.
 BIG = AgentConfig(mcts=MCTSConfig(depth=6, branching=12, budget_sims=3000, f4_small_c=False))
 EMOJI = re.compile("[\U0001F000-\U0001FAFF\u2600-\u27BF\u2B00-\u2BFF\uFE0F]")
 
-
-def _wait(predicate, timeout: float = 60.0) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if predicate():
-            return True
-        time.sleep(0.02)
-    return False
 
 
 def _text(page) -> str:
@@ -50,34 +42,35 @@ def test_large_tree_loads_and_a_step_updates_the_page(big_app: LiveApp) -> None:
     with browser_context() as ctx:
         page = ctx.new_page()  # type: ignore[attr-defined]
         page.goto(app.url)
-        assert _wait(lambda: "cycle 1 done" in _text(page), 120)
-        assert _wait(lambda: app.tree.last.nodes >= 10_000)
+        assert wait_until(lambda: "cycle 1 done" in _text(page), 120)
+        assert wait_until(lambda: app.tree.last.nodes >= 10_000)
         assert app.tree.last.chunks_total >= 10_000 // CHUNK
         app.session.configure(dataclasses.replace(BIG, mcts=dataclasses.replace(
             BIG.mcts, budget_sims=64)))
         page.get_by_text("Step one planning cycle").click()
-        assert _wait(lambda: "cycle 2 done" in _text(page), 60)
+        assert wait_until(lambda: "cycle 2 done" in _text(page), 60)
         assert app.tree.last.nodes > 100  # the kept subtree and this cycle's nodes
 
 
 def test_stop_interrupts_a_long_cycle_and_leaves_a_consistent_tree() -> None:
-    app = LiveApp(AgentConfig(mcts=MCTSConfig(budget_sims=1_000_000)), port=free_port(),
+    # A wall-clock budget of ten minutes: the cycle is still running whatever the load.
+    app = LiveApp(AgentConfig(mcts=MCTSConfig(budget_seconds=600.0)), port=free_port(),
                   start_playing=False)
     try:
         with browser_context() as ctx:
             page = ctx.new_page()  # type: ignore[attr-defined]
             page.goto(app.url)
             page.get_by_text("Step one planning cycle").click()
-            assert _wait(lambda: app.session.status().cycle_simulations > 500)
-            assert _wait(lambda: "planning cycle 1" in _text(page))
+            assert wait_until(lambda: app.session.status().cycle_simulations > 500)
+            assert wait_until(lambda: "planning cycle 1" in _text(page))
             page.get_by_text("Stop (interrupt a running cycle)").click()
-            assert _wait(lambda: not app.session.status().running, 10)
+            assert wait_until(lambda: not app.session.status().running, 10)
             time.sleep(0.3)  # the simulation under way when Stop arrived finishes
             st = app.session.status()
-            assert st.planning and st.cycles == 0 and st.cycle_simulations < 1_000_000
+            assert st.planning and st.cycles == 0 and st.cycle_simulations > 500
             time.sleep(0.5)
             assert app.session.status().cycle_simulations == st.cycle_simulations  # stopped
-            assert _wait(lambda: "stopped in cycle 1" in _text(page))
+            assert wait_until(lambda: "stopped in cycle 1" in _text(page))
             _, snap = app.session.snapshot()
             assert snap is not None
             assert snap.visits[snap.root] == st.cycle_simulations  # every backup complete
@@ -90,22 +83,22 @@ def test_nothing_stale_after_restart_and_apply(big_app: LiveApp) -> None:
     with browser_context() as ctx:
         page = ctx.new_page()  # type: ignore[attr-defined]
         page.goto(app.url)
-        assert _wait(lambda: "cycle 1 done" in _text(page), 120)
-        assert _wait(lambda: app._snap is not None)
+        assert wait_until(lambda: "cycle 1 done" in _text(page), 120)
+        assert wait_until(lambda: app._snap is not None)
         snap = app._snap
         node = int(snap.children(int(snap.children(snap.root)[0]))[0])
         app.select_node(node)
         assert app.selected == node and f"**node {node}**" in app.inspect_tab.text.content
 
         page.get_by_text("Restart episode").click()
-        assert _wait(lambda: app.selected is None)
+        assert wait_until(lambda: app.selected is None)
         assert f"node {node}" in app.inspect_tab.text.content
         assert "**node" not in app.inspect_tab.text.content
 
         # Apply with only D changed: the episode goes on, and says so.
         app.session.step("cycle")
-        assert _wait(lambda: app.session.status().cycles == 1)
-        assert _wait(lambda: app._snap is not None and app._snap.cycle == 1)
+        assert wait_until(lambda: app.session.status().cycles == 1)
+        assert wait_until(lambda: app._snap is not None and app._snap.cycle == 1)
         snap = app._snap
         node = int(snap.children(snap.root)[0])
         app.select_node(node)
@@ -113,7 +106,7 @@ def test_nothing_stale_after_restart_and_apply(big_app: LiveApp) -> None:
         app.planner_tab.depth.value = 3
         page.get_by_text("Planner", exact=True).first.click()
         page.get_by_text("Apply (next planning cycle)").click()
-        assert _wait(lambda: "the episode goes on" in app.planner_tab.message.content)
+        assert wait_until(lambda: "the episode goes on" in app.planner_tab.message.content)
         assert (app.session.seed, app.session.episode) == (seed, episode)
         assert app.session.status().cycles == 1  # not restarted
         assert app.selected == node  # still in the tree: still selected
@@ -121,9 +114,9 @@ def test_nothing_stale_after_restart_and_apply(big_app: LiveApp) -> None:
         # Apply with another variant restarts, says why, and drops the old tree's node.
         app.planner_tab.variant.value = "mcts-d1"
         page.get_by_text("Apply (next planning cycle)").click()
-        assert _wait(lambda: "restarted" in app.planner_tab.message.content)
+        assert wait_until(lambda: "restarted" in app.planner_tab.message.content)
         assert "variant" in app.planner_tab.message.content
-        assert _wait(lambda: app.selected is None)
+        assert wait_until(lambda: app.selected is None)
 
 
 def test_first_view_is_paused_with_the_tree_in_view() -> None:
@@ -132,12 +125,12 @@ def test_first_view_is_paused_with_the_tree_in_view() -> None:
         with browser_context() as ctx:
             page = ctx.new_page()  # type: ignore[attr-defined]
             page.goto(app.url)
-            assert _wait(lambda: "cycle 1 done" in _text(page), 120)
+            assert wait_until(lambda: "cycle 1 done" in _text(page), 120)
             assert "Press Play" in _text(page)
             assert not app.session.status().running
-            assert _wait(lambda: len(app.server.get_clients()) >= 1)
+            assert wait_until(lambda: len(app.server.get_clients()) >= 1)
             client = next(iter(app.server.get_clients().values()))
-            assert _wait(lambda: client.camera.aspect > 0)
+            assert wait_until(lambda: client.camera.aspect > 0)
             snap = app._snap
             assert snap is not None
             ndc = _project(client.camera, snap.tcp[snap.alive])

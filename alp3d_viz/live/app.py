@@ -26,7 +26,7 @@ from alp3d_viz.figures import success_chart
 from alp3d_viz.live.failures import load_failures
 from alp3d_viz.live.inspector import Inspector, build_inspect_tab
 from alp3d_viz.live.panels import build_failures_tab, build_planner_tab, build_run_tab
-from alp3d_viz.live.tables import status_text, steps_markdown, why_markdown
+from alp3d_viz.live.tables import status_text, steps_markdown, stop_reason, why_markdown
 from alp3d_viz.live.tree_view import TreeOptions, TreeView
 from alp3d_viz.live.view_state import ViewState
 from alp3d_viz.live.world_view import WorldView
@@ -185,10 +185,7 @@ class LiveApp:
         self.session.pause(reason)
 
     def _stop_cycle(self) -> None:
-        st = self.session.status()
-        where = (f"in cycle {st.cycles + 1} after {st.cycle_simulations} of {st.budget} "
-                 "simulations" if st.planning else f"after {st.last_point}")
-        self.session.pause(f"stopped {where}")
+        self.session.pause(stop_reason(self.session.status()))
 
     def _options_changed(self) -> None:
         depth = int(self.inspect_tab.max_depth.value)

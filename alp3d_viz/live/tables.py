@@ -10,7 +10,7 @@ from alp3d_core.events import ActionChosen, StepEnded
 from alp3d_core.planning import RULE_TEXT, Rule, TreeSnapshot
 from alp3d_viz.session import SessionStatus
 
-__all__ = ["rule_text", "status_text", "steps_markdown", "why_markdown"]
+__all__ = ["rule_text", "status_text", "steps_markdown", "stop_reason", "why_markdown"]
 
 
 def rule_text(rule: str) -> str:
@@ -77,3 +77,11 @@ def status_text(st: SessionStatus, snap: TreeSnapshot | None) -> str:
         hint = "\n\nPress **Play**, or a **Step** button, to go on; click a node to inspect it."
     return (f"{state} · {st.variant} seed {st.seed} episode {st.episode} · {where} · "
             f"{cycle}{hint}")
+
+
+def stop_reason(st: SessionStatus) -> str:
+    """Why the session is paused after Stop: where the running cycle was interrupted."""
+    if not st.planning:
+        return f"stopped after {st.last_point}"
+    of = f" of {st.budget}" if st.budget else ""
+    return f"stopped in cycle {st.cycles + 1} after {st.cycle_simulations}{of} simulations"
