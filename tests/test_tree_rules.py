@@ -13,7 +13,7 @@ import pytest
 from alp3d_core import AgentConfig, MCTSConfig
 from alp3d_core.e3 import EpisodeRunner
 from alp3d_core.planning import TreeRebuilder, TreeSnapshot
-from alp3d_core.planning.selection import exploration, root_table, select_child
+from alp3d_core.planning.selection import exploration, make_selector, root_table
 from alp3d_core.planning.tree import Tree
 
 BASE = AgentConfig(actions_per_step=3, mcts=MCTSConfig(budget_sims=24))
@@ -65,7 +65,7 @@ def _random_tree(rng: np.random.Generator) -> Tree:
 
 
 def test_selection_uses_the_exploration_term_it_reports() -> None:
-    """select_child descends to the child of max Q + exploration(...) (the Why panel's and the
+    """The selector descends to the child of max Q + exploration(...) (the Why panel's and the
     inspector's number), or to an unvisited child first."""
     rng = np.random.default_rng(0)
     for _ in range(50):
@@ -75,6 +75,6 @@ def test_selection_uses_the_exploration_term_it_reports() -> None:
             table = root_table(t, c=c, max_backup=max_backup, zero_eps=1e-6)
             unvisited = [j for j, v in zip(table.children, table.visits) if v == 0]
             expected = unvisited[0] if unvisited else table.children[int(np.argmax(table.total))]
-            assert select_child(t, 0, c, max_backup) == expected
+            assert make_selector(t, c, max_backup)(0) == expected
             for v, e in zip(table.visits, table.explore):
                 assert e == exploration(c, t.visits[0], v)

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from alp3d_core.planning.tree import Tree
 
 __all__ = ["RULE_TEXT", "Decision", "RootTable", "Rule", "choose_child", "exploration",
-           "is_zero_action", "make_selector", "root_table", "select_child"]
+           "is_zero_action", "make_selector", "root_table"]
 
 F64 = NDArray[np.float64]
 
@@ -99,11 +99,6 @@ def make_selector(tree: Tree, c: float, max_backup: bool) -> Callable[[int], int
         return best
 
     return select
-
-
-def select_child(tree: Tree, node: int, c: float, max_backup: bool) -> int:
-    """The child of ``node`` a simulation descends to (see :func:`make_selector`)."""
-    return make_selector(tree, c, max_backup)(node)
 
 
 @dataclass(frozen=True, slots=True)

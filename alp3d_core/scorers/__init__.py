@@ -8,7 +8,6 @@ from alp3d_core.scorers.base import (
     batch_scorer,
     check_scorer,
     geometric_score,
-    score_frames,
 )
 from alp3d_core.scorers.exact import ExactScorer
 from alp3d_core.scorers.hybrid import HybridScorer
@@ -16,4 +15,4 @@ from alp3d_core.scorers.latent import LatentScorer
 from alp3d_core.scorers.semantic import SemanticScorer
 
 __all__ = ["BatchScoring", "ExactScorer", "Goal", "HybridScorer", "LatentScorer", "Scorer",
-           "SemanticScorer", "batch_scorer", "check_scorer", "geometric_score", "score_frames"]
+           "SemanticScorer", "batch_scorer", "check_scorer", "geometric_score"]

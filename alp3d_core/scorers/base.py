@@ -19,7 +19,7 @@ from alp3d_core.errors import ConformanceError
 from alp3d_core.frames import Frame
 
 __all__ = ["BatchScoring", "Goal", "ScoreBatch", "Scorer", "batch_scorer", "check_scorer",
-           "geometric_score", "score_frames"]
+           "geometric_score"]
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -68,11 +68,6 @@ def batch_scorer(scorer: Scorer) -> ScoreBatch:
         return [float(scorer.score(f, goal)) for f in frames]
 
     return one_by_one
-
-
-def score_frames(scorer: Scorer, frames: list[Frame], goal: Goal) -> list[float]:
-    """Scores of ``frames`` (see :func:`batch_scorer`)."""
-    return list(batch_scorer(scorer)(frames, goal))
 
 
 def geometric_score(frame: Frame, goal: Goal) -> float:

@@ -16,6 +16,7 @@ from alp3d_core.planning import TreeSnapshot, exploration
 from alp3d_core.robot import E3Scene
 from alp3d_core.world_models import MuJoCoWorldModel
 from alp3d_viz.colors import GOLD, legend_html
+from alp3d_viz.live.panels import whole
 from alp3d_viz.live.robot_view import GhostRobot
 from alp3d_viz.live.view_state import ViewState
 from alp3d_viz.session import Session
@@ -73,7 +74,7 @@ class Inspector:
 
     def find(self, value: object, snap: TreeSnapshot | None) -> None:
         """Show the node whose id a user typed (anything not a node id is named)."""
-        node = int(value) if isinstance(value, float) and value.is_integer() else value
+        node = whole(value)
         if snap is None or not isinstance(node, int) or isinstance(node, bool) or node < 0:
             self.clear(f"no node {value!r} to show: node ids are integers >= 0 of the tree")
         else:

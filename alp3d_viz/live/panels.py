@@ -16,9 +16,11 @@ from alp3d_viz.live.failures import failure_label
 from alp3d_viz.live.view_state import BREAKPOINTS
 from alp3d_viz.session import GRANULARITIES, Rewindable, Session
 
-__all__ = ["PlannerTab", "RunTab", "build_failures_tab", "build_planner_tab", "build_run_tab"]
+__all__ = ["PlannerTab", "RunTab", "build_failures_tab", "build_planner_tab", "build_run_tab",
+           "whole"]
 
-def _whole(value: object) -> Any:
+
+def whole(value: object) -> Any:
     """A GUI number as an int when it is whole; anything else is passed on as it is, for
     the config's validation to refuse by name (NaN, 2.5, 1e12)."""
     if isinstance(value, float) and value.is_integer():
@@ -102,14 +104,14 @@ class PlannerTab:
                 raise
             raise Alp3dError(f"a planner field holds a value that is not a number: {exc}") \
                 from None
-        seed, episode = check_run(_whole(self.seed.value), _whole(self.episode.value))
+        seed, episode = check_run(whole(self.seed.value), whole(self.episode.value))
         return config, seed, episode
 
     def config(self, base: AgentConfig) -> AgentConfig:
         """``base`` with the tab's values (the configs validate them)."""
         mcts = dataclasses.replace(
-            base.mcts, depth=_whole(self.depth.value), branching=_whole(self.branching.value),
-            c=float(self.c.value), budget_sims=_whole(self.budget.value),
+            base.mcts, depth=whole(self.depth.value), branching=whole(self.branching.value),
+            c=float(self.c.value), budget_sims=whole(self.budget.value),
             f1_max_q=self.fixes[0].value, f2_reset_depths=self.fixes[1].value,
             f3_max_backup=self.fixes[2].value, f4_small_c=self.fixes[3].value)
         return dataclasses.replace(base, variant=self.variant.value, mcts=mcts,

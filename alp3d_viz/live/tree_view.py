@@ -133,8 +133,7 @@ class TreeView:
         self._snap: TreeSnapshot | None = None
         self._chunks: dict[int, tuple[bytes, viser.PointCloudHandle]] = {}
         self._layer_digest: dict[str, bytes] = {}
-        self.q_range = (0.0, 1.0)
-        self._q_locked = False
+        self._q_seen: tuple[float, float] | None = None  # Q range of this episode so far
         self.last = DrawStats(0, 0, 0, 0, 0)
 
         @server.scene.on_click()
@@ -153,8 +152,7 @@ class TreeView:
             handle.remove()
         self._chunks.clear()
         self._layer_digest.clear()
-        self.q_range = (0.0, 1.0)
-        self._q_locked = False
+        self._q_seen = None
 
     def draw(self, snap: TreeSnapshot, opts: TreeOptions, chosen: int | None,
              selected: int | None = None) -> DrawStats:
@@ -216,10 +214,15 @@ class TreeView:
         finite = q[np.isfinite(q)]
         if finite.size:
             lo, hi = float(finite.min()), float(finite.max())
-            if self._q_locked:
-                lo, hi = min(lo, self.q_range[0]), max(hi, self.q_range[1])
-            self.q_range, self._q_locked = (lo, hi), True
+            if self._q_seen is not None:
+                lo, hi = min(lo, self._q_seen[0]), max(hi, self._q_seen[1])
+            self._q_seen = (lo, hi)
         return q_colors(q, *self.q_range)
+
+    @property
+    def q_range(self) -> tuple[float, float]:
+        """The Q range the colours map (0 to 1 before any node was visited)."""
+        return self._q_seen if self._q_seen is not None else (0.0, 1.0)
 
     def _unchanged(self, name: str, *arrays: NDArray[Any]) -> bool:
         """Whether layer ``name`` would show what it shows (else remember the new content)."""
@@ -262,6 +265,8 @@ class TreeView:
         top = top[snap.visits[top] > 0]
         sent = self._segments("/tree/edges", snap, snap.parent[top], top, (190, 190, 190), 1.5)
         pv = principal_variation(snap)
+        cut = next((k for k, n in enumerate(pv) if not shown[n]), len(pv))
+        pv = pv[:cut]  # the filters hide its deeper part: no edge into a hidden node
         sent += self._segments("/tree/principal_variation", snap, np.array(pv[:-1]),
                                np.array(pv[1:]), (255, 255, 255), 3.0)
         if chosen is not None and chosen >= 0 and chosen < snap.size:
@@ -270,11 +275,11 @@ class TreeView:
         else:
             self._empty("/tree/chosen")
         near: list[tuple[int, int]] = []
-        if selected is not None and selected < snap.size and snap.alive[selected]:
+        if selected is not None and selected < snap.size and shown[selected]:
             p = int(snap.parent[selected])
-            if p >= 0:
+            if p >= 0 and shown[p]:
                 near.append((p, selected))
-            near += [(selected, int(k)) for k in snap.children(selected) if snap.alive[k]]
+            near += [(selected, int(k)) for k in snap.children(selected) if shown[k]]
         a = np.array([e[0] for e in near], dtype=np.int64)
         b = np.array([e[1] for e in near], dtype=np.int64)
         sent += self._segments("/tree/selected_edges", snap, a, b, GOLD, 2.5)

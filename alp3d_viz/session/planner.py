@@ -226,10 +226,9 @@ class PlannerSession(Waitable):
             if self._step_until is not None and point in STOPS[self._step_until]:
                 self._step_until = None
                 self._paused_reason = f"stepped one {point}"
-            # While playing, a UI's own cadence is enough; a step that ends wants its redraw now.
-            stopped = not self._playing and self._step_until is None
-            if self.on_point is not None and not self._playing and (
-                    point != "simulation" or stopped):
+            # While playing, a UI's own cadence is enough; a step that ends wants its redraw
+            # now (at a simulation, once its snapshot is published, below).
+            if self.on_point is not None and not self._playing and point != "simulation":
                 self.on_point()
             published = runner is None
             while not self._stop and not self._restart and not self._fast_forward and not (
@@ -307,9 +306,9 @@ class PlannerSession(Waitable):
             with self._lock:
                 self._step = len(runner.results) + (0 if point == "step" else 1)
                 playing = self._playing
-            # A snapshot copies the whole tree: at simulation points only where the session
-            # stops there, or twice a second to show a long cycle growing.
-            if point != "simulation" or self._step_until == "simulation" or (
+            # A snapshot copies the whole tree: at a simulation only twice a second, to show a
+            # long cycle growing (where the session stops, the gate publishes it).
+            if point != "simulation" or (
                     not playing and time.monotonic() - self._published_at > 0.5):
                 self._publish(runner)
             if not self._gate(point, runner if point == "simulation" else None):
