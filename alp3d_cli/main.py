@@ -15,6 +15,7 @@ from typing import NoReturn
 
 from alp3d_cli import core
 from alp3d_core.errors import Alp3dError
+from alp3d_core.processes import Terminated, terminate_on_sigterm
 
 __all__ = ["main", "parser"]
 
@@ -56,11 +57,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser().parse_args(argv)
     except SystemExit as exc:  # -h, or a bad argument already reported in one line
         return exc.code if isinstance(exc.code, int) else 2
+    terminate_on_sigterm()  # SIGTERM runs the same clean-up as Ctrl-C
     try:
         return int(args.func(args))
     except Alp3dError as exc:
         print(f"alp3d {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except Terminated:
+        print(f"alp3d {args.command}: terminated", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
         print(f"alp3d {args.command}: interrupted", file=sys.stderr)
         return 130

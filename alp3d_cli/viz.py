@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -27,21 +26,30 @@ from alp3d_cli.args import (
 )
 from alp3d_core.errors import Alp3dError
 from alp3d_core.files import atomic_write_text
+from alp3d_core.processes import Terminated, end_process, spawn_bound
 
 __all__ = ["register"]
 
 
 def _cmd_live(a: argparse.Namespace) -> int:
+    from alp3d_viz.live.access import needs_token, new_token  # noqa: PLC0415 - viz extra, on use
     from alp3d_viz.live.app import LiveApp, serve  # noqa: PLC0415 - viz extra, on use
 
     if a.host not in ("127.0.0.1", "localhost", "::1") and not a.expose:
         raise Alp3dError(f"--host {a.host} would expose the debugger beyond this machine; "
                          "add --expose to mean it")
+    if a.no_token and not a.expose:
+        raise Alp3dError("--no-token only makes sense with --expose (a local server has none)")
     cfg = agent_config_from_args(a, variant=a.variant)
+    token = new_token() if needs_token(a.host, a.expose, a.no_token) else None
     app = LiveApp(cfg, host=a.host, port=a.port, seed=a.seed, episode=a.episode,
                   results=a.results, speed=a.speed, start_playing=a.play,
-                  first_cycle=not a.paused and not a.play, detailed_robot=a.detailed_robot)
+                  first_cycle=not a.paused and not a.play, detailed_robot=a.detailed_robot,
+                  token=token)
     print(f"alp3d live: open {app.url}  (Ctrl-C to stop)", flush=True)
+    if token is not None:
+        print("alp3d live: only that address (it holds a one-off token) can change the "
+              "session; a page opened without it is view-only", flush=True)
     serve(app)
     return 0
 
@@ -87,10 +95,15 @@ def _cmd_replay(a: argparse.Namespace) -> int:
                 "--port", str(a.grpc_port)]
         print(f"alp3d replay: {len(events)} events; open {web_viewer_url(a.port, a.grpc_port)} "
               "(Ctrl-C to stop)", flush=True)
+    viewer = spawn_bound(cmd)
     try:
-        return subprocess.call(cmd)
-    except KeyboardInterrupt:
+        return viewer.wait()
+    except Terminated:
+        raise
+    except KeyboardInterrupt:  # Ctrl-C is how a viewer is closed
         return 0
+    finally:
+        end_process(viewer)
 
 
 def _cmd_inspect(a: argparse.Namespace) -> int:
@@ -136,7 +149,12 @@ def register(sub: Any) -> None:
     """Add the debugger's subcommands to the ``alp3d`` parser."""
     p = sub.add_parser("live", help="watch the planner in the browser (viser)")
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default: local only)")
-    p.add_argument("--expose", action="store_true", help="allow a --host beyond this machine")
+    p.add_argument("--expose", action="store_true",
+                   help="allow a --host beyond this machine; the printed address holds a "
+                        "random token, and pages opened without it are view-only")
+    p.add_argument("--no-token", action="store_true",
+                   help="with --expose: let anyone who reaches the port drive the session "
+                        "(trusted networks only)")
     p.add_argument("--port", type=port, default=8080)
     p.add_argument("--variant", default="3d-alp")
     p.add_argument("--seed", type=index, default=0)

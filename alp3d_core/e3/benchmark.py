@@ -21,6 +21,7 @@ from alp3d_core.config import AgentConfig, SceneConfig, config_from_dict, config
 from alp3d_core.e3.episode import EpisodeResult, StepResult, run_episode
 from alp3d_core.e3.protocol import EXTRA_THRESHOLDS, PAPER_TABLE1
 from alp3d_core.e3.stats import mean_std, welch_p
+from alp3d_core.processes import die_with_parent, ignore_interrupts
 
 __all__ = ["DEFAULT_VARIANTS", "run_e3", "run_episodes", "summarise", "variant_configs"]
 
@@ -43,6 +44,8 @@ def _result_from_dict(variant: str, d: dict[str, Any]) -> EpisodeResult:
 
 def _init_worker() -> None:
     os.environ.setdefault("MUJOCO_GL", "egl")
+    die_with_parent()  # a killed `alp3d e3` leaves no workers behind
+    ignore_interrupts()
 
 
 def run_episodes(configs: dict[str, AgentConfig], seeds: Sequence[int], episodes: int, *,

@@ -23,6 +23,7 @@ from alp3d_core.planning import TreeSnapshot
 from alp3d_core.robot import E3Scene, build_scene
 from alp3d_viz.colors import legend_html
 from alp3d_viz.figures import success_chart
+from alp3d_viz.live.access import AccessGate
 from alp3d_viz.live.failures import load_failures
 from alp3d_viz.live.inspector import Inspector, build_inspect_tab
 from alp3d_viz.live.panels import build_failures_tab, build_planner_tab, build_run_tab
@@ -58,6 +59,9 @@ def frame_camera(points: NDArray[np.float64], fov_rad: float = 1.3
 def check_port_free(host: str, port: int) -> None:
     """Raise a clear error if ``host:port`` cannot be bound."""
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        # As the server will bind: connections of a previous run left in TIME_WAIT do not
+        # hold the port.
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
             s.bind((host, port))
         except OSError as exc:
@@ -71,8 +75,10 @@ class LiveApp:
     def __init__(self, config: AgentConfig, *, host: str = "127.0.0.1", port: int = 8080,
                  seed: int = 0, episode: int = 0, results: str | None = None,
                  speed: float = 1.0, start_playing: bool = True, first_cycle: bool = False,
-                 detailed_robot: bool = False, session: Session | None = None) -> None:
+                 detailed_robot: bool = False, session: Session | None = None,
+                 token: str | None = None) -> None:
         """``session``: drive this session (e.g. a recording) instead of a live planner.
+        ``token``: only clients that connect with it may change anything (see ``access``).
         ``first_cycle``: run one planning cycle, then pause (the default of ``alp3d live``),
         so the first view has a tree to look at. ``detailed_robot``: the arm's visual meshes
         (needs a GPU in the browser; the default collision meshes stay fluid without one)."""
@@ -91,7 +97,8 @@ class LiveApp:
         position, look_at = frame_camera(_target_box(self.scene))
         self.server.initial_camera.position = position
         self.server.initial_camera.look_at = look_at
-        self.url = f"http://{host}:{self.server.get_port()}"
+        self.access = AccessGate(self.server, token)
+        self.url = self.access.url(host, self.server.get_port())
         self._wake = threading.Event()
         self.view = ViewState(on_break=self.session_pause)
         self.recorded = session is not None

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import shutil
 import sys
@@ -60,9 +61,14 @@ def record_episodes(config: AgentConfig, *, seed: int, episodes: list[int], out:
 
 
 def rerun_binary() -> str:
-    """The path of rerun's viewer, or a clear error when it is not installed."""
+    """The path of rerun's viewer program, or a clear error when it is not installed. The
+    program itself, not the Python wrapper that pip puts on the PATH: the wrapper starts it as
+    a child of its own, which outlives a SIGTERM to the wrapper."""
+    spec = importlib.util.find_spec("rerun_cli")
+    native = Path(spec.origin).parent / "rerun" if spec and spec.origin else None
     here = Path(sys.executable).parent / "rerun"
-    found = str(here) if here.exists() else shutil.which("rerun")
+    found = (str(native) if native is not None and native.is_file() else
+             str(here) if here.exists() else shutil.which("rerun"))
     if not found:
         raise Alp3dError("the `rerun` viewer is not installed; pip install 'rerun-sdk==0.41.*'")
     return found
