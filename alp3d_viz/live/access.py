@@ -50,7 +50,7 @@ class AccessGate:
         self._connections: dict[int, Any] = ws._live_connections
         if token is None:
             return
-        dispatch: Callable[[int, Any], Coroutine[Any, Any, None]] = ws._handle_incoming_message
+        dispatch: Callable[..., Coroutine[Any, Any, None]] = ws._handle_incoming_message
         ws.on_client_connect(self._on_connect)  # runs before the client's first message
         ws.on_client_disconnect(lambda conn: self._allowed.discard(conn.client_id))
         server.on_client_connect(self._tell_viewer)
