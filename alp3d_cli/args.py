@@ -21,6 +21,7 @@ __all__ = [
     "count",
     "index",
     "int_list",
+    "minutes",
     "port",
     "speed",
     "writable_path",
@@ -65,6 +66,17 @@ def speed(text: str) -> float:
     if not 0.0 <= value <= 20.0:
         raise argparse.ArgumentTypeError("must be actions per second from 0 (as fast as "
                                          f"possible) to 20, got {text!r}")
+    return value
+
+
+def minutes(text: str) -> float:
+    """argparse type: a duration in minutes, 0 to 600."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not 0.0 <= value <= 600.0:
+        raise argparse.ArgumentTypeError(f"must be minutes from 0 to 600, got {text!r}")
     return value
 
 

@@ -20,6 +20,7 @@ from alp3d_cli.args import (
     agent_config_from_args,
     count,
     index,
+    minutes,
     port,
     speed,
     writable_path,
@@ -131,7 +132,8 @@ def _cmd_bench(a: argparse.Namespace) -> int:
                          "README's performance section)")
     writable_path(a.readme, "--readme")
     t = time.perf_counter()
-    r = run_bench(quick=a.quick, progress=lambda s: print(f"… {s}", flush=True))
+    r = run_bench(quick=a.quick, rss_minutes=a.rss_minutes,
+                  progress=lambda s: print(f"… {s}", flush=True))
     r["bench_s"] = time.perf_counter() - t
     text = table(r)
     print(text)
@@ -197,4 +199,7 @@ def register(sub: Any) -> None:
     p.add_argument("--json", help="write the figures to this JSON file")
     p.add_argument("--quick", action="store_true", help="a short run (about a minute)")
     p.add_argument("--readme", help="write the table into this README's performance section")
+    p.add_argument("--rss-minutes", type=minutes, default=None,
+                   help="watch the live server's memory at the largest settings this long "
+                        "(default 10, 1 with --quick; 0 leaves it out)")
     p.set_defaults(func=_cmd_bench)

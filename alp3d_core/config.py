@@ -19,6 +19,7 @@ from alp3d_core.errors import ConfigError, choices
 __all__ = [
     "MAX_BRANCHING",
     "MAX_BUDGET_SIMS",
+    "MAX_C",
     "MAX_DEPTH",
     "MAX_NODES",
     "SAMPLERS",
@@ -41,6 +42,7 @@ MAX_DEPTH = 12
 MAX_BRANCHING = 64
 MAX_BUDGET_SIMS = 1_000_000
 MAX_NODES = 4_000_000
+MAX_C = 100.0
 VARIANTS = ("greedy", "greedy-memory", "mcts-d1", "3d-alp", "cem-memory")
 SCORERS = ("exact", "hybrid", "semantic", "latent")
 WORLD_MODELS = ("geometric", "mujoco", "latent")
@@ -213,7 +215,7 @@ class MCTSConfig:
         o = "MCTSConfig"
         _positive_int(o, "depth", self.depth, high=MAX_DEPTH)
         _positive_int(o, "branching", self.branching, high=MAX_BRANCHING)
-        _finite(o, "c", self.c, low=0.0, high=100.0)
+        _finite(o, "c", self.c, low=0.0, high=MAX_C)
         _positive_int(o, "budget_sims", self.budget_sims, high=MAX_BUDGET_SIMS)
         if self.budget_seconds is not None:
             _finite(o, "budget_seconds", self.budget_seconds, low=0.0, high=600.0,

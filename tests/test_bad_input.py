@@ -4,6 +4,7 @@ does not stop the live planner."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import subprocess
@@ -13,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from alp3d_core import AgentConfig, MCTSConfig
+from alp3d_core.config import MAX_BRANCHING, MAX_BUDGET_SIMS, MAX_DEPTH
 from alp3d_viz.live.app import LiveApp
 from tests.browser import free_port, wait_until
 
@@ -30,6 +32,8 @@ CASES = [
     (["e3", "--workers", "100000"], "the CPU count"),
     (["e3", "--plot", "out.xyz"], "give a .png, .pdf or .svg file"),
     (["bench", "--readme", "missing.md"], "--readme missing.md: no such file"),
+    (["bench", "--rss-minutes", "-1"], "--rss-minutes must be minutes from 0 to 600"),
+    (["live", "--no-token"], "--no-token only makes sense with --expose"),
     (["calibrate-alpha", "--episodes", "0"], "--episodes must be a positive integer"),
     (["e3", "--sims", "1000000000000"], "MCTSConfig.budget_sims"),
     (["e3", "--depth", "40"], "MCTSConfig.depth = 40"),
@@ -103,3 +107,29 @@ def test_a_failing_episode_leaves_a_usable_paused_session(app: LiveApp) -> None:
     app.session.restart(seed=0)
     app.session.step("cycle")
     assert wait_until(lambda: app.session.status().cycles >= 1 and app.session.seed == 0)
+
+
+def test_the_tree_size_cap_holds_and_is_stated(app: LiveApp) -> None:
+    cfg = app.session.config
+    capped = dataclasses.replace(cfg, mcts=dataclasses.replace(cfg.mcts, max_nodes=5))
+    app.session.configure(capped, seed=app.session.seed, episode=app.session.episode)
+    cycles = app.session.status().cycles
+    app.session.step("cycle")
+    assert wait_until(lambda: app.session.status().cycles == cycles + 1)
+    assert wait_until(lambda: "tree-size cap reached" in app.status_md.content), \
+        app.status_md.content
+    _serial, snap = app.session.snapshot()
+    assert snap is not None and snap.size < 5 + cfg.mcts.branching  # one expansion past it
+
+
+def test_the_largest_allowed_settings_open_in_the_page() -> None:
+    cfg = AgentConfig(mcts=MCTSConfig(depth=MAX_DEPTH, branching=MAX_BRANCHING,
+                                      budget_sims=MAX_BUDGET_SIMS))
+    a = LiveApp(cfg, port=free_port(), start_playing=False)
+    try:
+        tab = a.planner_tab
+        assert (tab.depth.value, tab.branching.value, tab.budget.value) == (
+            MAX_DEPTH, MAX_BRANCHING, MAX_BUDGET_SIMS)
+        assert tab.values(a.session.config)[0] == a.session.config
+    finally:
+        a.close()

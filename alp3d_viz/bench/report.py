@@ -70,6 +70,11 @@ def table(r: dict[str, Any]) -> str:
          f(r.get("live_redraw_bytes_10k"), "{:,.0f}"), "—", "",
          f"{f(r.get('live_redraw_share_10k'))} of a whole-tree redraw "
          f"({f(r.get('live_redraw_bytes_full_10k'), '{:,.0f}')} bytes)"),
+        ("live server memory at the largest settings", f(r.get("live_rss_mb_max"), "{:,.0f}")
+         + " MB max", "—", "", f"alp3d live {r.get('live_rss_settings', '')}, playing "
+         f"{f(r.get('live_rss_minutes'), '{:g}')} min, tree cap "
+         f"{f(r.get('live_rss_node_cap'), '{:,.0f}')} nodes; "
+         f"{f(r.get('live_rss_mb_growth_second_half'), '{:+,.0f}')} MB over the second half"),
         ("bytes per recorded episode", f(r.get("rrd_bytes_per_episode"), "{:,.0f}"), "—", "",
          f"no real frames: {f(r.get('rrd_bytes_per_episode_no_frames'), '{:,.0f}')}; MuJoCo WM "
          f"with imagined frames: {f(r.get('rrd_bytes_per_episode_imagined'), '{:,.0f}')}, "

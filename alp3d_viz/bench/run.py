@@ -27,13 +27,17 @@ from alp3d_viz.bench.measure import (
     stats,
     tree_memory,
 )
+from alp3d_viz.bench.memory import live_rss
 from alp3d_viz.bench.sinks import episode_sims_per_s, recording_costs
 
 __all__ = ["run_bench"]
 
 
-def run_bench(*, quick: bool = False, progress: Callable[[str], None] = print) -> dict[str, Any]:
-    """Measure everything; returns the flat results."""
+def run_bench(*, quick: bool = False, rss_minutes: float | None = None,
+              progress: Callable[[str], None] = print) -> dict[str, Any]:
+    """Measure everything; returns the flat results. ``rss_minutes``: how long the live
+    server's memory is watched at the largest settings (default 10, 1 for a quick run; 0
+    leaves it out)."""
     scene = build_scene()
     bridge = KinematicBridge(scene)
     sample_targets(scene, 0, 0, bridge)
@@ -128,6 +132,11 @@ def run_bench(*, quick: bool = False, progress: Callable[[str], None] = print) -
     r["viser_detail"] = info
     progress("live updates")
     r.update(live_updates(quick))
+
+    minutes = (1.0 if quick else 10.0) if rss_minutes is None else rss_minutes
+    if minutes > 0:
+        progress(f"live server memory ({minutes:g} min)")
+        r.update(live_rss(minutes))
 
     progress("E3")
     configs = variant_configs(AgentConfig(), DEFAULT_VARIANTS)

@@ -10,7 +10,17 @@ from typing import Any
 import numpy as np
 import viser
 
-from alp3d_core.config import SCORERS, VARIANTS, WORLD_MODELS, AgentConfig, check_run
+from alp3d_core.config import (
+    MAX_BRANCHING,
+    MAX_BUDGET_SIMS,
+    MAX_C,
+    MAX_DEPTH,
+    SCORERS,
+    VARIANTS,
+    WORLD_MODELS,
+    AgentConfig,
+    check_run,
+)
 from alp3d_core.errors import Alp3dError
 from alp3d_viz.live.failures import failure_label
 from alp3d_viz.live.view_state import BREAKPOINTS
@@ -123,10 +133,13 @@ def build_planner_tab(gui: Any, session: Session, on_apply: Callable[[], None]) 
     cfg = session.config
     fields = dict(
         variant=gui.add_dropdown("variant", list(VARIANTS), initial_value=cfg.variant),
-        depth=gui.add_number("D (depth)", cfg.mcts.depth, min=1, max=10, step=1),
-        branching=gui.add_number("B (branching)", cfg.mcts.branching, min=1, max=16, step=1),
-        c=gui.add_number("c (UCB, with F4)", cfg.mcts.c, min=0.0, step=0.005),
-        budget=gui.add_number("budget (simulations)", cfg.mcts.budget_sims, min=1, step=1),
+        # The page's limits are the core's (a raw message past them is refused by it).
+        depth=gui.add_number("D (depth)", cfg.mcts.depth, min=1, max=MAX_DEPTH, step=1),
+        branching=gui.add_number("B (branching)", cfg.mcts.branching, min=1,
+                                 max=MAX_BRANCHING, step=1),
+        c=gui.add_number("c (UCB, with F4)", cfg.mcts.c, min=0.0, max=MAX_C, step=0.005),
+        budget=gui.add_number("budget (simulations)", cfg.mcts.budget_sims, min=1,
+                              max=MAX_BUDGET_SIMS, step=1),
         fixes=[gui.add_checkbox(label, value) for label, value in (
             ("F1 max-Q choice, no zero action", cfg.mcts.f1_max_q),
             ("F2 reset depths on re-root", cfg.mcts.f2_reset_depths),

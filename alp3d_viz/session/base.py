@@ -45,6 +45,7 @@ class SessionStatus:
     planning: bool = False  # inside a planning cycle
     cycle_simulations: int = 0  # simulations of the current (or last) cycle
     budget: int = 0  # simulations per cycle in force (0: a wall-clock budget)
+    node_cap: int = 0  # the tree stops growing at this many nodes (0: no cap known)
 
 
 @runtime_checkable

@@ -188,7 +188,8 @@ class PlannerSession(Waitable):
                 planned, c.total_simulations,
                 running=self._playing or self._step_until is not None or self._fast_forward,
                 planning=c.in_cycle, cycle_simulations=c.cycle_simulations,
-                budget=0 if mcts.budget_seconds is not None else mcts.budget_sims)
+                budget=0 if mcts.budget_seconds is not None else mcts.budget_sims,
+                node_cap=mcts.max_nodes)
 
     def latent_model(self) -> LatentWorldModel | None:
         """The learned latent world model the agent plans with, or None for another world
