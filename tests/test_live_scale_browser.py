@@ -16,7 +16,7 @@ import viser
 from alp3d_core import AgentConfig, MCTSConfig
 from alp3d_core.e3 import EpisodeRunner
 from alp3d_viz.live.app import LiveApp
-from alp3d_viz.live.tree_view import CHUNK, TreeOptions, TreeView
+from alp3d_viz.live.tree_view import CHUNK, TreeOptions, TreeView, principal_variation
 from tests.browser import browser_context, free_port, wait_until
 
 pytestmark = pytest.mark.browser
@@ -175,6 +175,17 @@ def test_tree_view_sends_only_what_changed() -> None:
         assert first.chunks_sent == first.chunks_total > 10
         again = view.draw(snap, TreeOptions(), None)
         assert again.chunks_sent == 0 and again.bytes_sent < first.bytes_sent / 10
+        # One node's Q changes (not one drawn large, not on the principal variation): its
+        # chunk sends its colours alone.
+        pv = set(principal_variation(snap))
+        visited = np.nonzero(snap.alive & (snap.visits > 0))[0]
+        order = visited[np.argsort(snap.q_value[visited])]
+        node = next(int(n) for n in order[len(order) // 4:] if n not in pv)
+        q = snap.q_value.copy()
+        q[node] = np.nanmin(q[visited])
+        recoloured = dataclasses.replace(snap, q_value=q)
+        one = view.draw(recoloured, TreeOptions(), None)
+        assert one.chunks_sent == 1 and 0 < one.bytes_sent <= 3 * CHUNK, one
         shallow = view.draw(snap, TreeOptions(max_depth=1), None)
         assert shallow.nodes == 1 + len(snap.children(snap.root))
         runner.finish()

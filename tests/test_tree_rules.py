@@ -78,3 +78,24 @@ def test_selection_uses_the_exploration_term_it_reports() -> None:
             assert make_selector(t, c, max_backup)(0) == expected
             for v, e in zip(table.visits, table.explore):
                 assert e == exploration(c, t.visits[0], v)
+
+
+def test_subtree_is_breadth_first_over_every_descendant() -> None:
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        t = Tree()
+        t.add_nodes(-1, 0, 0, np.zeros((1, 7)), np.zeros((1, 7)), np.zeros((1, 4, 4)),
+                    np.zeros((1, 3)), [0.0])
+        for _ in range(300):
+            parent = int(rng.integers(len(t)))
+            if t.num_children[parent] == 0:
+                b = int(rng.integers(1, 6))
+                t.add_nodes(parent, t.depth[parent] + 1, 0, np.zeros((b, 7)),
+                            np.zeros((b, 7)), np.zeros((b, 4, 4)), np.zeros((b, 3)), [0.0] * b)
+        for root in rng.integers(len(t), size=5).tolist():
+            expected, queue = [], [root]  # the plain queue-based walk
+            while queue:
+                node = queue.pop(0)
+                expected.append(node)
+                queue += [k for k in range(len(t)) if t.parent[k] == node]
+            assert t.subtree(root) == expected

@@ -192,13 +192,26 @@ class Tree:
         return kept
 
     def subtree(self, node: int) -> list[int]:
-        """Ids of ``node`` and all its descendants, breadth first."""
-        out = [node]
-        i = 0
-        while i < len(out):
-            out.extend(self.children(out[i]))
-            i += 1
-        return out
+        """Ids of ``node`` and all its descendants, breadth first (each level in the order
+        of its parents, each node's children in id order)."""
+        n = len(self)
+        first = np.fromiter(self.first_child, dtype=np.int64, count=n)
+        count = np.fromiter(self.num_children, dtype=np.int64, count=n)
+        levels = [np.array([node], dtype=np.int64)]
+        level = levels[0]
+        while True:
+            f, c = first[level], count[level]
+            has = f >= 0
+            f, c = f[has], c[has]
+            total = int(c.sum())
+            if total == 0:
+                break
+            # Each parent's children are the contiguous ids f .. f + c - 1: one arange for the
+            # whole level, shifted per parent.
+            starts = np.cumsum(c) - c
+            level = np.arange(total, dtype=np.int64) + np.repeat(f - starts, c)
+            levels.append(level)
+        return np.concatenate(levels).tolist()
 
     def snapshot(self, cycle: int, *, max_backup: bool) -> TreeSnapshot:
         """Copy everything a drawing needs."""

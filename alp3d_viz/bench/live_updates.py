@@ -33,10 +33,12 @@ CHROMIUM = "/usr/bin/chromium"
 FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync",
          "--enable-unsafe-swiftshader"]
-# D=8, B=8 with the directed sampler grows about two nodes per simulation, deep along the
-# promising line, and the next cycle keeps most of it: a build cycle of S/2 simulations makes
-# a tree of about S nodes, on which the timed cycle (64 simulations) runs.
-SIZES = {"100": 50, "1k": 500, "10k": 5000}
+# (depth, build simulations): B=8 with the directed sampler grows deep along the promising
+# line, and the next cycle keeps most of it. At D=8 a build cycle of S/2 simulations makes a
+# tree of about S nodes; D=8 saturates near 6,500 nodes (every line it exploits is expanded to
+# the horizon), so the largest tree uses D=12, where 6,500 simulations grow about 10,900.
+# The timed cycle (64 simulations) runs on that tree.
+SIZES = {"100": (8, 50), "1k": (8, 500), "10k": (12, 6500)}
 TIMED_SIMS = 64
 
 
@@ -75,9 +77,10 @@ def _shows(page: Page, text: str) -> bool:
     return text in _text(page)
 
 
-def _live_size(page: Page, app: LiveApp, build_sims: int, reps: int) -> dict[str, Any]:
+def _live_size(page: Page, app: LiveApp, depth: int, build_sims: int,
+               reps: int) -> dict[str, Any]:
     base = dataclasses.replace(app.session.config, mcts=MCTSConfig(
-        depth=8, branching=8, budget_sims=build_sims))
+        depth=depth, branching=8, budget_sims=build_sims))
     times, sent, full, nodes = [], [], [], []
     for _ in range(reps):
         app.session.restart()
@@ -145,8 +148,8 @@ def live_updates(quick: bool) -> dict[str, Any]:
         with _page() as page:
             page.goto(app.url)
             page.get_by_text("Step one planning cycle").wait_for(timeout=60_000)
-            for size, build in SIZES.items():
-                r = _live_size(page, app, build, reps)
+            for size, (depth, build) in SIZES.items():
+                r = _live_size(page, app, depth, build, reps)
                 out[f"live_update_ms_{size}"] = r["median_ms"]
                 out[f"live_update_ms_{size}_max"] = r["max_ms"]
                 out[f"live_nodes_{size}"] = r["nodes"]

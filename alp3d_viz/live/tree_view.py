@@ -6,7 +6,8 @@ What is drawn (all under ``/tree``):
   an episode; unvisited grey), in point clouds of :data:`CHUNK` node ids each. Node ids are
   stable and only grow, so a chunk is sent again only when one of its points changed: a
   planning cycle touches the newest chunks, the chunks of nodes whose Q changed and those of
-  nodes the root moved past;
+  nodes the root moved past. A node never moves, so a chunk whose nodes are the same sends
+  its colours alone;
 * the nodes created in the current cycle as small white points on top (only they are sent);
 * a *focus* layer of larger points: the most-visited and the highest-Q nodes (at most
   :data:`FOCUS` each), so the busy and the promising regions stand out among thousands;
@@ -119,6 +120,10 @@ def _cloud_bytes(n: int) -> int:
     return n * (3 * 2 + 3)  # float16 positions, uint8 colours
 
 
+def _colour_bytes(n: int) -> int:
+    return n * 3  # uint8 colours
+
+
 def _segment_bytes(n: int) -> int:
     return n * 2 * (3 * 4 + 3)  # float32 end points, uint8 colours
 
@@ -131,7 +136,8 @@ class TreeView:
         self.on_pick = on_pick
         self._drawn: I64 = np.zeros(0, dtype=np.int64)
         self._snap: TreeSnapshot | None = None
-        self._chunks: dict[int, tuple[bytes, viser.PointCloudHandle]] = {}
+        # chunk -> (digest of its node ids, digest of its colours, its cloud)
+        self._chunks: dict[int, tuple[bytes, bytes, viser.PointCloudHandle]] = {}
         self._layer_digest: dict[str, bytes] = {}
         self._q_seen: tuple[float, float] | None = None  # Q range of this episode so far
         self.last = DrawStats(0, 0, 0, 0, 0)
@@ -148,7 +154,7 @@ class TreeView:
 
     def reset(self) -> None:
         """Forget what was drawn (a new episode: its node ids mean other nodes)."""
-        for _, handle in self._chunks.values():
+        for _, _, handle in self._chunks.values():
             handle.remove()
         self._chunks.clear()
         self._layer_digest.clear()
@@ -170,20 +176,27 @@ class TreeView:
             if lo == hi:
                 continue
             wanted.add(k)
-            pts = snap.tcp[ids[lo:hi]].astype(np.float16)
-            cols = colors[lo:hi]
-            digest = hashlib.blake2b(pts.tobytes() + cols.tobytes(), digest_size=16).digest()
+            members, cols = ids[lo:hi], colors[lo:hi]
+            # A node's position never changes: the same members mean the same points.
+            who = hashlib.blake2b(members.tobytes(), digest_size=16).digest()
+            hue = hashlib.blake2b(cols.tobytes(), digest_size=16).digest()
             old = self._chunks.get(k)
-            if old is not None and old[0] == digest:
+            if old is not None and old[0] == who:
+                if old[1] != hue:  # only colours changed (Q, a first visit): send them alone
+                    old[2].colors = cols
+                    self._chunks[k] = (who, hue, old[2])
+                    sent += _colour_bytes(hi - lo)
+                    chunks_sent += 1
                 continue
             handle = self.server.scene.add_point_cloud(  # replaces the chunk's old cloud
-                f"/tree/nodes/c{k}", pts, cols, point_size=POINT_M, point_shape="circle",
-                precision="float16", point_shading="flat")
-            self._chunks[k] = (digest, handle)
+                f"/tree/nodes/c{k}", snap.tcp[members].astype(np.float16), cols,
+                point_size=POINT_M, point_shape="circle", precision="float16",
+                point_shading="flat")
+            self._chunks[k] = (who, hue, handle)
             sent += _cloud_bytes(hi - lo)
             chunks_sent += 1
         for k in set(self._chunks) - wanted:
-            self._chunks.pop(k)[1].remove()
+            self._chunks.pop(k)[2].remove()
         chunk_bytes = sent
         sent += self._layers(snap, ids, colors, chosen, selected)
         full = _cloud_bytes(ids.size) + sent - chunk_bytes  # every chunk, the same layers
