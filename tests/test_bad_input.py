@@ -5,16 +5,21 @@ does not stop the live planner."""
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import os
+import resource
+import signal
 import subprocess
 import sys
+import time
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 
 from alp3d_core import AgentConfig, MCTSConfig
-from alp3d_core.config import MAX_BRANCHING, MAX_BUDGET_SIMS, MAX_DEPTH
+from alp3d_core.config import MAX_BRANCHING, MAX_BUDGET_SIMS, MAX_DEPTH, config_to_dict
 from alp3d_viz.live.app import LiveApp
 from tests.browser import free_port, wait_until
 
@@ -131,5 +136,68 @@ def test_the_largest_allowed_settings_open_in_the_page() -> None:
         assert (tab.depth.value, tab.branching.value, tab.budget.value) == (
             MAX_DEPTH, MAX_BRANCHING, MAX_BUDGET_SIMS)
         assert tab.values(a.session.config)[0] == a.session.config
+    finally:
+        a.close()
+
+
+def _file_size_limit(limit: int) -> Callable[[], None]:
+    return lambda: resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+
+@pytest.mark.parametrize("args", [
+    ["e3", "--variants", "greedy", "--seeds", "0", "--episodes", "1", "--quiet", "--out",
+     "r.json"],
+    ["verify", "--json", "r.json"],
+])
+def test_a_failed_write_leaves_the_old_file(args: list[str], tmp_path: Path) -> None:
+    old = tmp_path / "r.json"
+    old.write_text('{"old": true}')
+    # A file-size limit makes the new file's write fail, as a full disk would.
+    out = subprocess.run([sys.executable, "-m", "alp3d_cli", *args], capture_output=True,
+                         text=True, cwd=tmp_path, timeout=300, check=False,
+                         env={**os.environ, "MUJOCO_GL": "egl"},
+                         preexec_fn=_file_size_limit(100))
+    assert out.returncode == 2, out.stderr
+    last = out.stderr.strip().splitlines()[-1]
+    assert "could not write" in last and "the old file, if any, is unchanged" in last, last
+    assert "Traceback" not in out.stderr
+    assert old.read_text() == '{"old": true}'
+    assert [p.name for p in tmp_path.iterdir()] == ["r.json"]  # no temporary file left
+
+
+def test_a_killed_record_leaves_the_old_recording(tmp_path: Path) -> None:
+    old = tmp_path / "run.rrd"
+    old.write_bytes(b"an older recording")
+    proc = subprocess.Popen([sys.executable, "-m", "alp3d_cli", "record", "--out", str(old),
+                             "--episodes", "3", "--quiet"], cwd=tmp_path,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            env={**os.environ, "MUJOCO_GL": "egl"})
+    try:
+        assert wait_until((tmp_path / ".run.rrd.partial").exists, timeout=120)
+        time.sleep(2.0)  # in the middle of writing
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert old.read_bytes() == b"an older recording"
+
+
+def test_a_results_file_failure_with_a_bad_seed_is_refused(tmp_path: Path) -> None:
+    results = tmp_path / "r.json"
+    cfg = config_to_dict(AgentConfig())
+    results.write_text(json.dumps({"protocol": "E3", "config": {"variants": {"3d-alp": cfg}},
+                                   "failures": [{"variant": "3d-alp", "seed": -1,
+                                                 "episode": 0, "step": 4}]}))
+    a = LiveApp(AgentConfig(mcts=MCTSConfig(budget_sims=32)), port=free_port(),
+                results=str(results), start_playing=False)
+    try:
+        before = a.session.seed, a.session.episode
+        a.replay_failure(0)
+        assert a.planner_tab.message.content.startswith("not replayed: the results file's")
+        assert "seed = -1" in a.planner_tab.message.content
+        assert (a.session.seed, a.session.episode) == before
+        a.session.step("cycle")
+        assert wait_until(lambda: a.session.status().cycles == 1)
     finally:
         a.close()
