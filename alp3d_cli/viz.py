@@ -114,8 +114,9 @@ def _cmd_inspect(a: argparse.Namespace) -> int:
 
     events = read_events(a.file)
     session = RecordedSession(events)
+    # As `alp3d live` does: open on the tree of the first planning cycle (--paused: before).
     app = LiveApp(session.config, host="127.0.0.1", port=a.port, session=session,
-                  start_playing=False)
+                  start_playing=False, first_cycle=not a.paused)
     print(f"alp3d inspect: {len(events)} events from {a.file}; open {app.url} (Ctrl-C to stop)",
           flush=True)
     serve(app)
@@ -194,6 +195,9 @@ def register(sub: Any) -> None:
     i = sub.add_parser("inspect", help="load a recording into the viser debugger")
     i.add_argument("file")
     i.add_argument("--port", type=port, default=8080)
+    i.add_argument("--paused", action="store_true",
+                   help="open at the recording's start (default: after its first planning "
+                        "cycle)")
     i.set_defaults(func=_cmd_inspect)
     p = sub.add_parser("bench", help="measure speed and scale")
     p.add_argument("--json", help="write the figures to this JSON file")

@@ -4,7 +4,6 @@ does not stop the live planner."""
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 import os
@@ -114,17 +113,24 @@ def test_a_failing_episode_leaves_a_usable_paused_session(app: LiveApp) -> None:
     assert wait_until(lambda: app.session.status().cycles >= 1 and app.session.seed == 0)
 
 
-def test_the_tree_size_cap_holds_and_is_stated(app: LiveApp) -> None:
-    cfg = app.session.config
-    capped = dataclasses.replace(cfg, mcts=dataclasses.replace(cfg.mcts, max_nodes=5))
-    app.session.configure(capped, seed=app.session.seed, episode=app.session.episode)
-    cycles = app.session.status().cycles
-    app.session.step("cycle")
-    assert wait_until(lambda: app.session.status().cycles == cycles + 1)
-    assert wait_until(lambda: "tree-size cap reached" in app.status_md.content), \
-        app.status_md.content
-    _serial, snap = app.session.snapshot()
-    assert snap is not None and snap.size < 5 + cfg.mcts.branching  # one expansion past it
+def test_the_tree_size_cap_holds_and_is_stated() -> None:
+    cap = 5
+    a = LiveApp(AgentConfig(mcts=MCTSConfig(budget_sims=32, max_nodes=cap)), port=free_port(),
+                start_playing=False)
+    try:
+        sizes = []
+        for k in range(1, 4):
+            a.session.step("cycle")
+            assert wait_until(lambda k=k: a.session.status().cycles == k)
+            _serial, snap = a.session.snapshot()
+            assert snap is not None
+            sizes.append(snap.size)
+        b = a.session.config.mcts.branching
+        assert sizes[0] <= cap + b - 1 and sizes[-1] == sizes[0], sizes  # no growth past it
+        assert wait_until(lambda: "tree-size cap reached" in a.status_md.content), \
+            a.status_md.content
+    finally:
+        a.close()
 
 
 def test_the_largest_allowed_settings_open_in_the_page() -> None:

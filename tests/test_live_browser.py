@@ -11,6 +11,8 @@ import pytest
 
 from alp3d_core import AgentConfig, Alp3dError, MCTSConfig
 from alp3d_viz.live.app import LiveApp
+from alp3d_viz.record.rrd_io import read_events
+from alp3d_viz.session import RecordedSession
 from tests.browser import browser_context, free_port, wait_until
 
 pytestmark = pytest.mark.browser
@@ -76,3 +78,37 @@ def test_busy_port_is_refused_by_name() -> None:
         port = s.getsockname()[1]
         with pytest.raises(Alp3dError, match=f"port {port} on 127.0.0.1 is in use"):
             LiveApp(AgentConfig(), port=port, start_playing=False)
+
+
+def test_inspect_scrub_bar_jumps_and_the_status_says_where() -> None:
+    sample = Path(__file__).resolve().parent.parent / "recordings" / "sample_e3.rrd"
+    session = RecordedSession(read_events(sample))
+    a = LiveApp(session.config, port=free_port(), session=session, start_playing=False,
+                first_cycle=True)
+    try:
+        with browser_context() as ctx:
+            page = ctx.new_page()  # type: ignore[attr-defined]
+            page.goto(a.url)
+            page.get_by_text("Step one planning cycle").wait_for(timeout=60_000)
+            first = session.position
+            assert first > 0 and session.status().cycles == 1  # opened after one cycle
+            sid = page.locator("label", has_text="Position (events").get_attribute("for")
+            box = page.locator(f"div.mantine-Flex-root:has(label[for='{sid}']) input").last
+            for target in (session.length // 2, 7, session.length):
+                box.fill(str(target))
+                box.press("Enter")
+                assert wait_until(lambda t=target: session.position == t), session.position
+                page.get_by_text(f"event {target} of {session.length}").first.wait_for(
+                    timeout=30_000)
+            # Back one cycle from the end lands where the last cycle ended; once more, one
+            # cycle earlier: the counters go down, and say where.
+            back = page.get_by_role("button", name="cycle", exact=True)
+            back.click()
+            assert wait_until(lambda: session.position < session.length)
+            cycles = session.status().cycles
+            back.click()
+            assert wait_until(lambda: session.status().cycles == cycles - 1)
+            page.get_by_text(f"cycle {cycles - 1} done").first.wait_for(timeout=30_000)
+            assert wait_until(lambda: int(a.run_tab.scrub.value) == session.position)  # type: ignore[union-attr]
+    finally:
+        a.close()

@@ -31,6 +31,7 @@ from alp3d_core.events import (
     PlanningEnded,
     StepEnded,
 )
+from alp3d_viz.live.view_state import ViewState
 from alp3d_viz.record.recorder import record_episodes
 from alp3d_viz.record.rerun_sink import EVENTS_ENTITY, RerunSink
 from alp3d_viz.record.rrd_io import RecordingError, read_events
@@ -233,3 +234,41 @@ def test_sample_recording_is_verified_by_rerun() -> None:
                           str(SAMPLE)], capture_output=True, text=True, timeout=120,
                             check=False)
     assert out.returncode == 0, out.stderr[-500:]
+
+
+def _view_state_summary(v: ViewState) -> tuple[object, ...]:
+    ep = v.ep
+    return (ep.step, ep.goal_label, len(ep.trajectory), tuple(s.step for s in ep.steps),
+            ep.last_choice, ep.actions, sorted(ep.remembered), sorted(v.frames),
+            {k: list(h) for k, h in v.history.items()})
+
+
+def test_a_jump_rebuilds_what_stepping_there_builds(recording) -> None:
+    _, _, events = recording
+    jumper = RecordedSession(events, keyframe_every=100)
+    view = ViewState()
+    jumper.attach(view, reset=view.reset)
+    try:
+        jumper.seek(jumper.length)  # the first way forward leaves keyframes behind
+        assert len(jumper.keyframes) >= 2, jumper.keyframes
+        targets = np.random.default_rng(5).integers(0, jumper.length + 1, 12).tolist()
+        for pos in [*targets, 0, jumper.length, jumper.keyframes[0]]:
+            jumper.seek(pos)
+            stepper = RecordedSession(events)  # from the start, event by event
+            other = ViewState()
+            stepper.attach(other, reset=other.reset)
+            stepper.seek(pos)
+            a, b = jumper.snapshot()[1], stepper.snapshot()[1]
+            assert (a is None) == (b is None), pos
+            if a is not None and b is not None:
+                assert (a.root, a.size, a.cycle) == (b.root, b.size, b.cycle), pos
+                for name in ("visits", "parent", "depth", "alive", "tcp"):
+                    np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+                np.testing.assert_array_equal(np.nan_to_num(a.q_value), np.nan_to_num(b.q_value))
+            assert _view_state_summary(view) == _view_state_summary(other), pos
+            assert jumper.status() == stepper.status(), pos
+            stepper.close()
+        with pytest.raises(ValueError, match="outside the recording"):
+            jumper.seek(jumper.length + 1)
+    finally:
+        jumper.close()

@@ -70,6 +70,13 @@ def table(r: dict[str, Any]) -> str:
          f(r.get("live_redraw_bytes_10k"), "{:,.0f}"), "—", "",
          f"{f(r.get('live_redraw_share_10k'))} of a whole-tree redraw "
          f"({f(r.get('live_redraw_bytes_full_10k'), '{:,.0f}')} bytes)"),
+        ("inspect: click to updated page, sample recording",
+         f"{f(r.get('inspect_step_ms'), '{:.0f}')} ms", "—", "",
+         f"max {f(r.get('inspect_step_ms_max'), '{:.0f}')} ms over forward and back steps "
+         f"of a cycle, an action and an E3 step; the scrub bar to a point: median "
+         f"{f(r.get('inspect_scrub_ms'), '{:.0f}')} ms, max "
+         f"{f(r.get('inspect_scrub_ms_max'), '{:.0f}')} ms; the page settles "
+         f"{f(r.get('inspect_open_s'), '{:.1f}')} s after opening"),
         ("live server memory at the largest settings", f(r.get("live_rss_mb_max"), "{:,.0f}")
          + " MB max", "—", "", f"alp3d live {r.get('live_rss_settings', '')}, playing "
          f"{f(r.get('live_rss_minutes'), '{:g}')} min, tree cap "

@@ -16,6 +16,7 @@ from alp3d_core.events import EventSink, ListSink
 from alp3d_core.robot import KinematicBridge
 from alp3d_core.world_models import GeometricOracle, MuJoCoWorldModel, render_batch
 from alp3d_core.world_models.latent import load_latent_world_model
+from alp3d_viz.bench.inspect_steps import inspect_steps
 from alp3d_viz.bench.live import viser_ratio
 from alp3d_viz.bench.live_updates import live_updates
 from alp3d_viz.bench.measure import (
@@ -132,6 +133,8 @@ def run_bench(*, quick: bool = False, rss_minutes: float | None = None,
     r["viser_detail"] = info
     progress("live updates")
     r.update(live_updates(quick))
+    progress("inspect on the sample recording")
+    r.update(inspect_steps())
 
     minutes = (1.0 if quick else 10.0) if rss_minutes is None else rss_minutes
     if minutes > 0:

@@ -22,12 +22,12 @@ from alp3d_core.errors import Alp3dError
 from alp3d_core.planning import TreeSnapshot
 from alp3d_core.robot import E3Scene, build_scene
 from alp3d_viz.colors import legend_html
-from alp3d_viz.figures import success_chart
 from alp3d_viz.live.access import AccessGate
 from alp3d_viz.live.failures import load_failures
 from alp3d_viz.live.inspector import Inspector, build_inspect_tab
 from alp3d_viz.live.panels import build_failures_tab, build_planner_tab, build_run_tab
-from alp3d_viz.live.tables import status_text, steps_markdown, stop_reason, why_markdown
+from alp3d_viz.live.readouts import Readouts
+from alp3d_viz.live.tables import stop_reason
 from alp3d_viz.live.tree_view import TreeOptions, TreeView
 from alp3d_viz.live.view_state import ViewState
 from alp3d_viz.live.world_view import WorldView
@@ -117,8 +117,6 @@ class LiveApp:
         self._episode: Any = None  # the view state's episode last drawn
         self._synced = (self.session.seed, self.session.episode)
         self._drawn = (-1, -1)
-        self._chart_rows: dict[str, list[float]] = {}
-        self._shown_frames: dict[str, Any] = {}
         self._stop = threading.Event()
         self._draw_lock = threading.Lock()
         self._build_gui()
@@ -161,6 +159,9 @@ class LiveApp:
         with tabs.add_tab("Failures"):
             self.break_boxes = build_failures_tab(gui, self.view.breakpoints, self.failures,
                                                   self.replay_failure)
+        self.readouts = Readouts(status_md=self.status_md, progress=self.progress,
+                                 why_md=self.why_md, steps_md=self.steps_md,
+                                 chart_img=self.chart_img, run_tab=self.run_tab, view=self.view)
 
     def _apply_settings(self) -> None:
         tab = self.planner_tab
@@ -243,14 +244,14 @@ class LiveApp:
             serial, snap = self.session.snapshot()
             version, ep, frames = self.view.read()
             if not force and (serial, version) == self._drawn:
-                self._status(snap)
+                self.readouts.status(self.session, snap)
                 return
             self._drawn = (serial, version)
             with self.server.atomic():
                 if ep is not self._episode:
                     self._new_episode(ep)
                 self.world.draw(ep, frames)
-                self._draw_cameras(frames)
+                self.readouts.cameras(frames)
                 if snap is not None:
                     self._snap = snap
                     choice = ep.last_choice
@@ -260,20 +261,24 @@ class LiveApp:
                     self.inspector.revalidate(snap)
                     self.inspect_tab.legend.content = legend_html(*self.tree.q_range,
                                                                   title="Q (viridis)")
-                self._draw_tables(ep)
+                self.readouts.tables(ep)
                 self._sync_planner_tab()
-            self._status(snap)
+            self.readouts.status(self.session, snap)
 
     def _new_episode(self, ep: Any) -> None:
         """A new (or restarted) episode: nothing of the old one stays drawn. Another episode
-        key means another tree, whose node ids mean other nodes: the selection goes; the same
-        key (a restart, a recording replayed) keeps it while the node exists."""
+        key means another tree, whose node ids mean other nodes: the tree is drawn afresh and
+        the selection goes. The same key (a restart, a jump in a recording) means the same
+        nodes: the drawn tree is kept, so the next redraw sends only what differs, and the
+        selection stays while the node exists."""
         had, old = self.inspector.selected, self._episode
+        same = old is not None and old.key == ep.key
         self._episode = ep
         self._snap = None
-        self.tree.reset()
+        if not same:
+            self.tree.reset()
         self.world.reset()
-        if had is not None and (old is None or old.key != ep.key):
+        if had is not None and not same:
             self.inspector.clear(f"node {had} belonged to the previous episode's tree; click "
                                  "a node of this one")
 
@@ -284,33 +289,6 @@ class LiveApp:
             self._synced = now
             self.planner_tab.seed.value = now[0]  # type: ignore[misc]
             self.planner_tab.episode.value = now[1]  # type: ignore[misc]
-
-    def _draw_cameras(self, frames: dict[str, Any]) -> None:
-        """Send a camera image only when a new frame arrived."""
-        for name, img in (("wrist", self.run_tab.wrist_img),
-                          ("workspace", self.run_tab.workspace_img)):
-            f = frames.get(name)
-            if f is not None and f.rgb is not None and f is not self._shown_frames.get(name):
-                self._shown_frames[name] = f
-                img.image = f.rgb
-
-    def _status(self, snap: TreeSnapshot | None) -> None:
-        st = self.session.status()
-        self.status_md.content = status_text(st, snap)
-        show = st.planning and st.running and st.budget > 0
-        self.progress.visible = show
-        if show:
-            self.progress.value = min(  # type: ignore[misc]
-                100.0, 100.0 * st.cycle_simulations / st.budget)
-
-    def _draw_tables(self, ep: Any) -> None:
-        if ep.last_choice is not None:
-            self.why_md.content = why_markdown(ep.last_choice)
-        self.steps_md.content = steps_markdown(ep.steps)
-        table = self.view.step_success_table()
-        if table and table != self._chart_rows:
-            self._chart_rows = table
-            self.chart_img.image = success_chart(table)
 
     def close(self) -> None:
         """Stop drawing, planning and serving."""

@@ -53,6 +53,13 @@ class RunTab:
     speed: viser.GuiSliderHandle[float]
     workspace_img: viser.GuiImageHandle
     wrist_img: viser.GuiImageHandle
+    scrub: viser.GuiSliderHandle[int] | None = None  # a recording's position, in events
+
+    def follow(self, session: Session) -> None:
+        """Move the scrub bar to where the session is (without seeking again)."""
+        if self.scrub is not None and isinstance(session, Rewindable):
+            if int(self.scrub.value) != session.position:
+                self.scrub.value = session.position  # type: ignore[misc]
 
 
 def build_run_tab(gui: Any, session: Session, speed_now: float) -> RunTab:
@@ -79,13 +86,23 @@ def build_run_tab(gui: Any, session: Session, speed_now: float) -> RunTab:
 
     restart = gui.add_button("Restart episode")
     restart.on_click(lambda _e: session.restart())
-    if isinstance(session, Rewindable):  # recordings can go backwards
+    scrub = None
+    if isinstance(session, Rewindable):  # recordings can go backwards, and jump
         back = gui.add_button_group("Back one", ["cycle", "action", "step"])
         back.on_click(lambda e: session.step_back(e.target.value))
+        scrub = gui.add_slider("Position (events; ticks: E3 steps)", 0, max(1, session.length),
+                               1, session.position, marks=session.marks() or None)
+
+        @scrub.on_update
+        def _(_e: Any) -> None:
+            wanted = whole(scrub.value)  # a raw message may send anything: only a position
+            if isinstance(wanted, int) and 0 <= wanted <= session.length \
+                    and wanted != session.position:
+                session.seek(wanted)
     blank = np.zeros((120, 160, 3), np.uint8)
     return RunTab(steps=steps, stop=stop, frame=frame, speed=speed,
                   workspace_img=gui.add_image(blank, label="workspace camera"),
-                  wrist_img=gui.add_image(blank, label="wrist camera (anchor)"))
+                  wrist_img=gui.add_image(blank, label="wrist camera (anchor)"), scrub=scrub)
 
 
 @dataclass

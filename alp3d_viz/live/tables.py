@@ -63,6 +63,8 @@ def status_text(st: SessionStatus, snap: TreeSnapshot | None) -> str:
     else:
         done = st.finished or st.last_point == "step"
         where = f"step {st.step} of {n} {'done' if done else 'running'}"
+    if st.position:
+        where += f" · {st.position}"
     tree = ""
     if snap is not None:
         alive = snap.alive

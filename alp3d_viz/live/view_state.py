@@ -8,12 +8,14 @@ drawing happens elsewhere, throttled.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import threading
 import time
 from collections import OrderedDict, defaultdict
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -72,6 +74,13 @@ class _Episode:
     key: tuple[object, ...] = ()
 
 
+def _copy_episode(ep: _Episode) -> _Episode:
+    """A copy whose containers are its own (their contents are immutable)."""
+    return dataclasses.replace(ep, occluded=set(ep.occluded), trajectory=list(ep.trajectory),
+                               perceived=dict(ep.perceived), remembered=dict(ep.remembered),
+                               steps=list(ep.steps))
+
+
 class ViewState:
     """Event sink for the live UI. ``version`` grows whenever something drawable changed."""
 
@@ -113,6 +122,22 @@ class ViewState:
             self.frames.clear()
             self.imagined.clear()
             self.history.clear()
+            self.version += 1
+
+    def checkpoint(self) -> tuple[Any, ...]:
+        """A copy of what the events built so far, for :meth:`restore` (a recording's
+        keyframes). Event arrays are never written to, so they are shared, not copied."""
+        with self._lock:
+            return (_copy_episode(self.ep), dict(self.frames), OrderedDict(self.imagined),
+                    {k: list(v) for k, v in self.history.items()})
+
+    def restore(self, state: tuple[Any, ...]) -> None:
+        """Go back to a :meth:`checkpoint` (it stays valid for another restore)."""
+        ep, frames, imagined, history = state
+        with self._lock:
+            self.ep = _copy_episode(ep)  # a new object: the UI sees another episode state
+            self.frames, self.imagined = dict(frames), OrderedDict(imagined)
+            self.history = defaultdict(list, {k: list(v) for k, v in history.items()})
             self.version += 1
 
     def _fire(self, name: str, detail: str) -> None:

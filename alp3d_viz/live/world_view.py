@@ -3,7 +3,9 @@ remembers them, the step's goal, the TCP path, the anchor and its wrist frame.""
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -26,6 +28,10 @@ def _wxyz(R: NDArray[np.float64]) -> tuple[float, float, float, float]:
     return (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
 
 
+def _xyz(p: NDArray[np.float64]) -> tuple[float, float, float]:
+    return float(p[0]), float(p[1]), float(p[2])
+
+
 class WorldView:
     """Draws the world part of the scene from the view state's episode facts."""
 
@@ -34,6 +40,10 @@ class WorldView:
         self.server, self.scene = server, scene
         self.robot = LiveRobot(server, scene, detailed=detailed_robot)
         self._drawn: dict[str, bytes] = {}  # scene node -> what it shows, to skip re-adding
+        # Nodes whose shape stays and whose pose moves (memory marks, the goal cross, the
+        # anchor and its frustum): made once, then only moved. Re-making a mesh or a line
+        # costs the browser far more than a pose update, in software WebGL above all.
+        self._posed: dict[str, Any] = {}
         self._q_drawn: bytes = b""
         self._build_static()
 
@@ -60,12 +70,24 @@ class WorldView:
                                                               for a, b in edges], np.float32),
                              (120, 120, 120), thickness=1.0, thickness_units="screen")
 
+    def _place(self, name: str, make: Callable[[], Any], wxyz: tuple[float, ...] | None,
+               position: tuple[float, float, float]) -> None:
+        """Move node ``name`` to a pose, making it with ``make()`` the first time."""
+        handle = self._posed.get(name)
+        if handle is None:
+            self._posed[name] = handle = make()
+        if wxyz is not None:
+            handle.wxyz = wxyz
+        handle.position = position
+
     def reset(self) -> None:
         """Remove what belonged to the previous episode (path, goal, memory, anchor)."""
         sc = self.server.scene
-        for name in {*self._drawn, "/trajectory", "/goal", "/anchor", "/anchor_frustum"}:
-            if name != "/targets":  # the new episode's targets replace those
-                sc.add_frame(name, show_axes=False)
+        for handle in self._posed.values():
+            handle.remove()
+        for name in {*self._drawn, "/trajectory"} - {*self._posed, "/targets"}:
+            sc.add_frame(name, show_axes=False)  # the new episode's targets replace those
+        self._posed.clear()
         self._drawn.clear()
 
     def draw(self, ep: Any, frames: dict[str, RealFrame]) -> None:
@@ -87,16 +109,16 @@ class WorldView:
                 sc.add_label(f"/targets/{lab}/label", f"{lab} (occluded)" if occluded else lab,
                              position=(0.0, 0.0, 0.035))
         for lab, pos in ep.remembered.items():
-            if not self._changed(f"/memory/{lab}", pos):
-                continue
-            sc.add_icosphere(f"/memory/{lab}", radius=0.006, color=(255, 255, 255),
-                             position=tuple(pos), opacity=0.8)
+            name = f"/memory/{lab}"
+            if self._changed(name, pos):
+                self._place(name, functools.partial(
+                    sc.add_icosphere, name, radius=0.006, color=(255, 255, 255), opacity=0.8),
+                    None, _xyz(pos))
         if ep.goal_true is not None and self._changed("/goal", ep.goal_true):
             arms = 0.03 * np.eye(3)
-            cross = np.stack([ep.goal_true - arms, ep.goal_true + arms], axis=1).astype(
-                np.float32)
-            sc.add_line_segments("/goal", cross, (230, 30, 30), thickness=4.0,
-                                 thickness_units="screen")
+            self._place("/goal", lambda: sc.add_line_segments(
+                "/goal", np.stack([-arms, arms], axis=1).astype(np.float32), (230, 30, 30),
+                thickness=4.0, thickness_units="screen"), None, _xyz(ep.goal_true))
         if len(ep.trajectory) > 1 and self._changed("/trajectory", len(ep.trajectory)):
             pts = np.array([p for p, _, _ in ep.trajectory])
             mem = np.array([m for _, _, m in ep.trajectory[1:]])
@@ -107,8 +129,9 @@ class WorldView:
                                  thickness=3.0, thickness_units="screen")
         if ep.anchor_c2w is not None and self._changed("/anchor", ep.anchor_c2w):
             c2w = ep.anchor_c2w
-            sc.add_frame("/anchor", axes_length=0.06, axes_radius=0.003,
-                         wxyz=_wxyz(c2w[:3, :3]), position=tuple(c2w[:3, 3]))
+            self._place("/anchor", lambda: sc.add_frame("/anchor", axes_length=0.06,
+                                                        axes_radius=0.003),
+                        _wxyz(c2w[:3, :3]), _xyz(c2w[:3, 3]))
         wrist = frames.get("wrist")
         if wrist is not None and wrist.rgb is not None and self._changed("/anchor_frustum",
                                                                           wrist.c2w):
@@ -116,7 +139,7 @@ class WorldView:
             h, w = wrist.rgb.shape[:2]
             # Small and without its image, so that it does not hide the tree around the TCP
             # (the wrist frame is in the Run tab).
-            sc.add_camera_frustum("/anchor_frustum", fov=math.radians(
-                self.scene.config.wrist_fovy_deg), aspect=w / h, scale=0.02,
-                wxyz=_wxyz(c2w[:3, :3] @ _GL_TO_CV), position=tuple(c2w[:3, 3]),
-                color=GOLD)
+            self._place("/anchor_frustum", lambda: sc.add_camera_frustum(
+                "/anchor_frustum", fov=math.radians(self.scene.config.wrist_fovy_deg),
+                aspect=w / h, scale=0.02, color=GOLD),
+                _wxyz(c2w[:3, :3] @ _GL_TO_CV), _xyz(c2w[:3, 3]))

@@ -46,6 +46,7 @@ class SessionStatus:
     cycle_simulations: int = 0  # simulations of the current (or last) cycle
     budget: int = 0  # simulations per cycle in force (0: a wall-clock budget)
     node_cap: int = 0  # the tree stops growing at this many nodes (0: no cap known)
+    position: str = ""  # where a recording stands ("event 93 of 1407"); "" for a live run
 
 
 @runtime_checkable
@@ -112,10 +113,22 @@ class Session(Protocol):
 
 @runtime_checkable
 class Rewindable(Protocol):
-    """A session that can also go backwards (a recording)."""
+    """A session that can also go backwards and jump anywhere (a recording). Positions count
+    events applied, from 0 (the start) to ``length`` (the end)."""
+
+    position: int
+    length: int
 
     def step_back(self, granularity: str) -> None:
         """Go back to the previous pause point of ``granularity``."""
+        ...
+
+    def seek(self, position: int) -> None:
+        """Show the state after the first ``position`` events."""
+        ...
+
+    def marks(self) -> tuple[tuple[int, str], ...]:
+        """Positions worth a tick on a scrub bar, with their labels (E3 step starts)."""
         ...
 
 

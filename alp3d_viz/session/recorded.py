@@ -3,16 +3,28 @@
 It offers the same commands as :class:`~alp3d_viz.session.planner.PlannerSession` (play, pause,
 step at every granularity, restart) plus :meth:`RecordedSession.step_back`, by feeding the
 recording's events to the UI's sinks and rebuilding the tree from them
-(:class:`~alp3d_core.planning.replay.TreeRebuilder`). Going backwards replays from the start
-up to the target point, which takes milliseconds.
+(:class:`~alp3d_core.planning.replay.TreeRebuilder`).
+
+Jumps (back steps, the scrub bar) start from the nearest *keyframe* at or before the target,
+not from the start: on its first way forward the session keeps, at a planning cycle's end
+at least :data:`KEYFRAME_EVERY` events after the last one, a copy of the rebuilt tree and of
+each sink's state (sinks that offer ``checkpoint()``/``restore()``, as the debugger's view
+state does). A jump then costs one keyframe plus the events after it. A sink without those
+methods, or the learned world model's latent reference, makes jumps replay from the start.
 """
 
 from __future__ import annotations
 
+import bisect
+import copy
 import json
 import threading
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
 
 from alp3d_core.config import AgentConfig, SceneConfig, config_from_dict
 from alp3d_core.events import (
@@ -32,7 +44,17 @@ from alp3d_core.robot import build_scene
 from alp3d_core.world_models.latent import LatentWorldModel, load_latent_world_model
 from alp3d_viz.session.base import GRANULARITIES, STOPS, SessionStatus, Waitable
 
-__all__ = ["RecordedSession", "point_of"]
+__all__ = ["KEYFRAME_EVERY", "RecordedSession", "point_of"]
+
+KEYFRAME_EVERY = 400  # events at least between two keyframes
+
+
+@dataclass(frozen=True)
+class _Keyframe:
+    position: int  # events applied
+    episode: int
+    tree: TreeRebuilder
+    sinks: tuple[Any, ...]  # one checkpoint per attached sink
 
 
 def point_of(event: Event) -> str | None:
@@ -53,7 +75,7 @@ def point_of(event: Event) -> str | None:
 class RecordedSession(Waitable):
     """Plays a list of events into sinks under UI commands."""
 
-    def __init__(self, events: Sequence[Event]) -> None:
+    def __init__(self, events: Sequence[Event], keyframe_every: int = KEYFRAME_EVERY) -> None:
         # A cycle's backups arrive as one event; split them so that stepping (and positions)
         # go simulation by simulation, as in the live debugger.
         self.events: list[Event] = []
@@ -70,6 +92,16 @@ class RecordedSession(Waitable):
         self._config = config_from_dict(AgentConfig, cfg)
         self.seed, self.episode = self._first.seed, self._first.episode
         self._points = [point_of(e) for e in self.events]
+        points = np.array([p or "" for p in self._points])
+        # Counters at every position (index = events applied), for the status line.
+        self._cycles_at = np.concatenate([[0], np.cumsum(points == "cycle")])
+        self._sims_at = np.concatenate([[0], np.cumsum(points == "simulation")])
+        step_of = np.array([e.step if isinstance(e, StepStarted) else 0 for e in self.events])
+        self._step_at = np.concatenate([[-1], np.maximum.accumulate(np.where(
+            step_of > 0, np.arange(len(step_of)), -1))])  # index of the last StepStarted
+        self._keyframe_every = keyframe_every
+        self._keyframes: list[_Keyframe] = []
+        self._keyframed_to = 0  # keyframes cover positions up to here
         # With the learned world model, its latent reference is rebuilt from the recorded
         # real wrist frames (Eq. 2 replayed), so the inspector can read the latent space.
         self._latent: LatentWorldModel | None = None
@@ -117,9 +149,25 @@ class RecordedSession(Waitable):
             self._pos += 1
             if isinstance(e, EpisodeStarted):
                 self.episode = e.episode
+            if self._points[self._pos - 1] == "cycle":
+                self._maybe_keyframe()
             if predicate(self._pos - 1):
                 break
         self._serial += 1
+
+    def _keyframes_usable(self) -> bool:
+        return self._latent is None and all(
+            callable(getattr(s, "checkpoint", None)) and callable(getattr(s, "restore", None))
+            for s in self._sinks)
+
+    def _maybe_keyframe(self) -> None:
+        if self._pos <= self._keyframed_to or not self._keyframes_usable():
+            return
+        last = self._keyframes[-1].position if self._keyframes else 0
+        if self._pos - last >= self._keyframe_every:
+            self._keyframes.append(_Keyframe(self._pos, self.episode, copy.deepcopy(self._tree),
+                                             tuple(s.checkpoint() for s in self._sinks)))  # type: ignore[attr-defined]
+        self._keyframed_to = self._pos
 
     def step(self, granularity: str) -> None:
         """Forward to the next pause point of this granularity."""
@@ -142,17 +190,55 @@ class RecordedSession(Waitable):
             self._reason = f"back one {granularity}"
 
     def seek(self, position: int) -> None:
-        """Show the state after the first ``position`` events."""
+        """Show the state after the first ``position`` events (0 to :attr:`length`): from the
+        nearest keyframe at or before it, else from the start."""
+        if not 0 <= position <= len(self.events):
+            raise ValueError(f"position {position} is outside the recording (0 to "
+                             f"{len(self.events)} events)")
         with self._lock:
-            for r in self._resetters:
-                r()
-            self._tree = TreeRebuilder()
-            if self._latent is not None:
-                self._latent.reset()
-            self._pos = 0
-            if position > 0:
+            k = bisect.bisect_right([f.position for f in self._keyframes], position) - 1
+            if k >= 0 and self._keyframes_usable():
+                kf = self._keyframes[k]
+                self._tree = copy.deepcopy(kf.tree)
+                for sink, state in zip(self._sinks, kf.sinks):
+                    sink.restore(state)  # type: ignore[attr-defined]
+                self._pos, self.episode = kf.position, kf.episode
+            else:
+                for r in self._resetters:
+                    r()
+                self._tree = TreeRebuilder()
+                if self._latent is not None:
+                    self._latent.reset()
+                self._pos = 0
+            if position > self._pos:
                 self._apply_until(lambda i: i + 1 >= position)
+            self._reason = ""
             self._serial += 1
+
+    @property
+    def keyframes(self) -> list[int]:
+        """Positions that have a keyframe so far."""
+        with self._lock:
+            return [k.position for k in self._keyframes]
+
+    @property
+    def length(self) -> int:
+        """Events in the recording (the last position)."""
+        return len(self.events)
+
+    def marks(self) -> tuple[tuple[int, str], ...]:
+        """The position at which each E3 step starts, labelled by its step number; when the
+        recording holds several episodes, where each starts instead (at most 40)."""
+        starts = [(i + 1, e) for i, e in enumerate(self.events) if isinstance(e, StepStarted)]
+        many = len({e.episode for e in self.events if isinstance(e, EpisodeStarted)}) > 1
+        if many:
+            out, ep = [], None
+            for i, e in enumerate(self.events):
+                if isinstance(e, EpisodeStarted):
+                    ep = e.episode
+                    out.append((i, f"e{ep}"))
+            return tuple(out[:: max(1, len(out) // 40 + (len(out) % 40 > 0))])
+        return tuple((pos, str(e.step)) for pos, e in starts)[:40]  # type: ignore[attr-defined]
 
     def play(self) -> None:
         """Replay at the set speed."""
@@ -202,15 +288,15 @@ class RecordedSession(Waitable):
     def status(self) -> SessionStatus:
         """Where the replay stands."""
         with self._lock:
-            applied = self.events[:self._pos]
-            cycles = sum(p == "cycle" for p in self._points[:self._pos])
-            sims = sum(p == "simulation" for p in self._points[:self._pos])
-            steps = [e.step for e in applied if isinstance(e, StepStarted)]
-            last = next((p for p in reversed(self._points[:self._pos]) if p), "start")
-            return SessionStatus(self._config.variant, self.seed, self.episode,
-                                 steps[-1] if steps else 0, self._playing,
-                                 self._pos >= len(self.events), last, cycles, sims,
-                                 self._reason or f"event {self._pos}/{len(self.events)}")
+            pos, n = self._pos, len(self.events)
+            last_start = int(self._step_at[pos])
+            step = self.events[last_start].step if last_start >= 0 else 0  # type: ignore[attr-defined]
+            last = next((p for p in reversed(self._points[max(0, pos - 200):pos]) if p),
+                        "start")
+            return SessionStatus(self._config.variant, self.seed, self.episode, step,
+                                 self._playing, pos >= n, last, int(self._cycles_at[pos]),
+                                 int(self._sims_at[pos]), self._reason,
+                                 position=f"event {pos} of {n}")
 
     @property
     def position(self) -> int:

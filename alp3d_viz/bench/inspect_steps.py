@@ -1,0 +1,115 @@
+"""How fast ``alp3d inspect`` answers, in ``alp3d bench``: on a recording, from a click on a
+step or back button (or a move of the scrub bar) in headless chromium to the page's status
+line showing the new position."""
+
+from __future__ import annotations
+
+import statistics
+import time
+from pathlib import Path
+from typing import Any
+
+from playwright.sync_api import Page
+
+from alp3d_viz.bench.live_updates import CHROMIUM, _free_port, _page, _text, _wait
+from alp3d_viz.live.app import LiveApp
+from alp3d_viz.record.rrd_io import read_events
+from alp3d_viz.session import RecordedSession
+
+__all__ = ["SAMPLE", "inspect_steps"]
+
+SAMPLE = Path(__file__).resolve().parents[2] / "recordings" / "sample_e3.rrd"
+# What a person does on a recording: forwards by cycles, actions and steps, then back.
+CLICKS = ([("forward", "Step one planning cycle")] * 3 + [("forward", "Step one physical action")]
+          * 2 + [("forward", "Step one E3 step")] * 2 + [("back", "cycle")] * 2
+          + [("back", "action")] * 2 + [("back", "step")] * 2)
+
+
+def _shown(app: LiveApp) -> str:
+    """The first line of the status as the page shows it (Markdown marks gone)."""
+    return app.readouts.status_md.content.split("\n")[0].replace("**", "")
+
+
+def _timed(page: Page, app: LiveApp, act: Any) -> float:
+    """Milliseconds from ``act()`` to the page showing the session's new status."""
+    before = app.session.status()
+    t = time.perf_counter()
+    act()
+    assert _wait(lambda: app.session.status() != before, every=0.002, timeout=60)
+    # The status line is written last in a redraw: once the page shows it, it shows the rest.
+    assert _wait(lambda: _shown(app) in _text(page) and app.session.status() != before
+                 and f"event {_position(app)} of " in _shown(app), every=0.005,
+                 timeout=60)
+    return (time.perf_counter() - t) * 1e3
+
+
+_WATCH_LONG_TASKS = """() => { window.__alp3dLast = performance.now();
+  new PerformanceObserver(l => { for (const e of l.getEntries())
+    window.__alp3dLast = Math.max(window.__alp3dLast, e.startTime + e.duration); })
+  .observe({entryTypes: ['longtask']}); }"""
+
+
+def _settle(page: Page, quiet_s: float = 1.0, timeout_s: float = 60.0) -> bool:
+    """Wait until the page's main thread has had no long task (a frame, a scene update)
+    for ``quiet_s``; False if it never settled within ``timeout_s``."""
+    page.evaluate(_WATCH_LONG_TASKS)
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        idle_ms = page.evaluate("() => performance.now() - window.__alp3dLast")
+        if idle_ms >= quiet_s * 1e3:
+            return True
+        time.sleep(0.1)
+    return False
+
+
+def _position(app: LiveApp) -> int:
+    session = app.session
+    assert isinstance(session, RecordedSession)
+    return session.position
+
+
+def inspect_steps(path: Path = SAMPLE) -> dict[str, Any]:
+    """``inspect_step_ms`` (median and max over forward and back clicks) and
+    ``inspect_scrub_ms`` (median and max over moves of the scrub bar to random points)."""
+    if not Path(CHROMIUM).exists():
+        return {"inspect_error": "no chromium"}
+    session = RecordedSession(read_events(path))
+    # As `alp3d inspect` opens it: paused after the first planning cycle.
+    app = LiveApp(session.config, port=_free_port(), session=session, start_playing=False,
+                  first_cycle=True)
+    steps: list[float] = []
+    scrubs: list[float] = []
+    try:
+        with _page() as page:
+            t0 = time.perf_counter()
+            page.goto(app.url)
+            page.get_by_text("Step one planning cycle").wait_for(timeout=60_000)
+            opened = _settle(page)  # a person starts clicking once the scene is up
+            open_s = time.perf_counter() - t0 - 1.0  # without the quiet second it waits for
+            for kind, label in CLICKS:
+                button = (page.get_by_role("button", name=label, exact=True) if kind == "back"
+                          else page.get_by_text(label))
+                steps.append(_timed(page, app, button.click))
+                time.sleep(0.3)
+            sid = page.locator("label", has_text="Position (events").get_attribute("for")
+            box = page.locator(f"div.mantine-Flex-root:has(label[for='{sid}']) input").last
+            n = session.length
+            for frac in (0.9, 0.1, 0.5, 0.97, 0.3, 0.0, 0.7):
+                target = int(frac * n)
+                if target == session.position:
+                    continue
+
+                def move(t: int = target) -> None:
+                    box.fill(str(t))
+                    box.press("Enter")
+                scrubs.append(_timed(page, app, move))
+                assert session.position == target, (session.position, target)
+                time.sleep(0.3)
+    finally:
+        app.close()
+    return {"inspect_step_ms_each": [round(x) for x in steps],
+            "inspect_scrub_ms_each": [round(x) for x in scrubs],
+            "inspect_step_ms": statistics.median(steps), "inspect_step_ms_max": max(steps),
+            "inspect_scrub_ms": statistics.median(scrubs), "inspect_scrub_ms_max": max(scrubs),
+            "inspect_events": session.length, "inspect_file": path.name,
+            "inspect_open_s": open_s, "inspect_open_settled": opened}
