@@ -11,6 +11,7 @@ import argparse
 import json
 import os
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -70,7 +71,7 @@ def _cmd_record(a: argparse.Namespace) -> int:
     try:
         results = record_episodes(cfg, seed=a.seed, episodes=episodes, out=out,
                                   frames=not a.no_frames, imagined_every=a.imagined_every,
-                                  progress=not a.quiet)
+                                  lossless=a.lossless_frames, progress=not a.quiet)
     except KeyboardInterrupt:
         print(f"interrupted: {out} keeps every complete step", file=sys.stderr)
         return 130
@@ -86,11 +87,19 @@ def _cmd_record(a: argparse.Namespace) -> int:
 
 def _cmd_replay(a: argparse.Namespace) -> int:
     from alp3d_viz.record.recorder import rerun_binary, web_viewer_url  # noqa: PLC0415 - viz extra, on use
-    from alp3d_viz.record.rrd_io import read_events  # noqa: PLC0415 - viz extra, on use
+    from alp3d_viz.record.rrd_io import read_recording  # noqa: PLC0415 - viz extra, on use
 
-    events = read_events(a.file)  # a clear error for anything rerun cannot read
+    recording = read_recording(a.file)  # a clear error for anything rerun cannot read
+    events = recording.events
+    shown = Path(a.file)
+    if recording.note is not None:  # rerun's viewer refuses a cut file: give it what is whole
+        print(f"alp3d replay: {recording.note}", file=sys.stderr, flush=True)
+        whole = tempfile.NamedTemporaryFile(prefix="alp3d-replay-", suffix=".rrd", delete=False)
+        with whole:
+            whole.write(Path(a.file).read_bytes()[:recording.readable_bytes])
+        shown = Path(whole.name)
     web = a.web or not os.environ.get("DISPLAY")
-    cmd = [rerun_binary(), str(a.file)]
+    cmd = [rerun_binary(), str(shown)]
     if web:
         cmd += ["--web-viewer", "--bind", "127.0.0.1", "--web-viewer-port", str(a.port),
                 "--port", str(a.grpc_port)]
@@ -105,14 +114,19 @@ def _cmd_replay(a: argparse.Namespace) -> int:
         return 0
     finally:
         end_process(viewer)
+        if shown != Path(a.file):
+            shown.unlink(missing_ok=True)
 
 
 def _cmd_inspect(a: argparse.Namespace) -> int:
     from alp3d_viz.live.app import LiveApp, serve  # noqa: PLC0415 - viz extra, on use
-    from alp3d_viz.record.rrd_io import read_events  # noqa: PLC0415 - viz extra, on use
+    from alp3d_viz.record.rrd_io import read_recording  # noqa: PLC0415 - viz extra, on use
     from alp3d_viz.session import RecordedSession  # noqa: PLC0415 - viz extra, on use
 
-    events = read_events(a.file)
+    recording = read_recording(a.file)
+    if recording.note is not None:
+        print(f"alp3d inspect: {recording.note}", file=sys.stderr, flush=True)
+    events = recording.events
     session = RecordedSession(events)
     # As `alp3d live` does: open on the tree of the first planning cycle (--paused: before).
     app = LiveApp(session.config, host="127.0.0.1", port=a.port, session=session,
@@ -183,6 +197,9 @@ def register(sub: Any) -> None:
     r.add_argument("--imagined-every", type=index, default=1,
                    help="show every k-th imagined frame (MuJoCo world model); 0 keeps "
                         "imagined pixels out of the file altogether")
+    r.add_argument("--lossless-frames", action="store_true",
+                   help="store the frames' pixels exactly (PNG, zlib) instead of JPEG RGB and "
+                        "depth in 1 mm steps; a larger file")
     r.add_argument("--quiet", action="store_true")
     add_agent_arguments(r)
     r.set_defaults(func=_cmd_record)

@@ -11,7 +11,6 @@ import resource
 import signal
 import subprocess
 import sys
-import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -179,8 +178,8 @@ def test_a_killed_record_leaves_the_old_recording(tmp_path: Path) -> None:
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             env={**os.environ, "MUJOCO_GL": "egl"})
     try:
-        assert wait_until((tmp_path / ".run.rrd.partial").exists, timeout=120)
-        time.sleep(2.0)  # in the middle of writing
+        # Killed before its first step is complete (the file it writes exists from the start).
+        assert wait_until((tmp_path / ".run.rrd.partial").exists, timeout=120, every=0.005)
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=30)
     finally:

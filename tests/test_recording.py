@@ -3,6 +3,8 @@ one line; inspect shows the same tree statistics as the live run."""
 
 from __future__ import annotations
 
+import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -29,13 +31,17 @@ from alp3d_core.events import (
     ListSink,
     NodeExpanded,
     PlanningEnded,
+    RealFrame,
     StepEnded,
 )
+from alp3d_core.events.codec import event_to_dict
 from alp3d_viz.live.view_state import ViewState
+from alp3d_viz.record.codec import encode_event
 from alp3d_viz.record.recorder import record_episodes
 from alp3d_viz.record.rerun_sink import EVENTS_ENTITY, RerunSink
-from alp3d_viz.record.rrd_io import RecordingError, read_events
+from alp3d_viz.record.rrd_io import RecordingError, read_events, read_recording
 from alp3d_viz.session import RecordedSession
+from tests.browser import wait_until
 
 CFG = AgentConfig(mcts=MCTSConfig(budget_sims=24))
 
@@ -72,13 +78,32 @@ def _scalars(path: Path, entity: str) -> list[float]:
     return [v for _, v in sorted(rows)]
 
 
-def test_events_rebuilt_from_file_equal_the_originals(recording) -> None:
+def test_events_rebuilt_from_file_equal_the_originals(recording, tmp_path: Path) -> None:
     _, _, events = recording
-
     sink = ListSink()  # a fresh run of the same config and seed: the same stream
     run_episode(CFG, 0, 1, sinks=[sink])
-    assert stream_hash(events) == stream_hash(sink.events)
     assert sum(isinstance(e, NodeExpanded) for e in events) > 0
+    # By default frames are stored as JPEG RGB and depth in 1 mm steps: everything else is
+    # exact, and the pixels are within what those encodings promise.
+    assert len(events) == len(sink.events)
+    frames = 0
+    for got, want in zip(events, sink.events):
+        if not isinstance(want, RealFrame):
+            assert stream_hash([got]) == stream_hash([want])
+            continue
+        frames += 1
+        assert isinstance(got, RealFrame) and got.camera == want.camera
+        np.testing.assert_array_equal(got.c2w, want.c2w)
+        assert want.rgb is not None and got.rgb is not None and got.rgb.shape == want.rgb.shape
+        assert np.abs(got.rgb.astype(int) - want.rgb).mean() < 3.0
+        assert want.depth is not None and got.depth is not None
+        assert np.abs(got.depth - want.depth).max() <= 0.5e-3 + 1e-6
+        np.testing.assert_array_equal(got.segmentation, want.segmentation)
+    assert frames > 0
+    # With --lossless-frames the stream is the same, bit for bit.
+    exact = tmp_path / "exact.rrd"
+    record_episodes(CFG, seed=0, episodes=[1], out=exact, lossless=True, progress=False)
+    assert stream_hash(read_events(exact)) == stream_hash(sink.events)
 
 
 def test_tree_success_and_robot_pose_in_file(recording) -> None:
@@ -153,13 +178,14 @@ def test_bad_files_give_one_line_errors(recording, tmp_path: Path, kind: str, co
     path, _, _ = recording
     bad = tmp_path / f"{kind}.rrd"
     data = path.read_bytes()
-    bad.write_bytes(data[: len(data) // 3] if kind == "truncated"
-                    else np.random.default_rng(0).bytes(4096))
+    # Cut before its first step was complete (a cut later keeps the complete steps: below).
+    bad.write_bytes(data[:3000] if kind == "truncated" else np.random.default_rng(0).bytes(4096))
     rc = main([command, str(bad)])
     err = capsys.readouterr().err.strip()
     assert rc == 2
-    assert len(err.splitlines()) == 1 and "Traceback" not in err
-    assert "not a readable rerun recording" in err and str(bad) in err
+    assert len(err.splitlines()) == 1 and "Traceback" not in err and str(bad) in err
+    assert ("before its first E3 step was complete" if kind == "truncated"
+            else "not a readable rerun recording") in err
 
 
 def test_interrupted_recording_keeps_complete_steps(tmp_path: Path) -> None:
@@ -272,3 +298,98 @@ def test_a_jump_rebuilds_what_stepping_there_builds(recording) -> None:
             jumper.seek(jumper.length + 1)
     finally:
         jumper.close()
+
+
+class _SizeAtStepEnds(BaseSink):
+    """After the recorder (earlier in the sink list) flushed a step, the file's size then."""
+
+    wants_frames = False
+
+    def __init__(self, path: Path) -> None:
+        self.path, self.sizes = path, []
+
+    def handle(self, event: object) -> None:
+        if isinstance(event, StepEnded):
+            self.sizes.append(self.path.stat().st_size)
+
+
+def test_a_cut_recording_keeps_every_step_completed_before_the_cut(tmp_path: Path) -> None:
+    out = tmp_path / "whole.rrd"
+    rec = rr.RecordingStream("alp3d", recording_id="cut")
+    rec.save(str(out))
+    sink = RerunSink(rec)
+    probe = _SizeAtStepEnds(out)
+    run_episode(CFG, 0, 2, sinks=[sink, probe])
+    sink.close()
+    rec.disconnect()
+    sizes = probe.sizes
+    data = out.read_bytes()
+    full = [encode_event(e) for e in read_events(out)]
+    ends = [i for i, e in enumerate(read_events(out)) if isinstance(e, StepEnded)]
+    rng = np.random.default_rng(11)
+    for offset in sorted({*rng.integers(sizes[0], len(data), 8).tolist(), sizes[1],
+                          len(data) - 100}):
+        cut = tmp_path / f"cut{offset}.rrd"
+        cut.write_bytes(data[:offset])
+        got = read_recording(cut)
+        done = sum(s <= offset for s in sizes)  # steps flushed whole before the cut
+        steps = sum(isinstance(e, StepEnded) for e in got.events)
+        assert done <= steps <= min(done + 1, len(sizes)), (offset, done, steps)
+        assert [encode_event(e) for e in got.events] == full[:len(got.events)], offset
+        assert len(got.events) in (ends[steps - 1] + 1, ends[steps - 1] + 2)  # at a step end
+        assert got.note is not None and f"recovered {steps} complete E3 step" in got.note
+        assert f"of {offset:,}" in got.note
+    early = tmp_path / "early.rrd"
+    early.write_bytes(data[:sizes[0] // 3])
+    with pytest.raises(RecordingError, match="before its first E3 step was complete"):
+        read_recording(early)
+
+
+def test_kill_9_during_step_3_keeps_steps_1_and_2(tmp_path: Path) -> None:
+    out = tmp_path / "run.rrd"
+    proc = subprocess.Popen([sys.executable, "-m", "alp3d_cli", "record", "--out", str(out),
+                             "--quiet"], cwd=tmp_path, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, env={**os.environ, "MUJOCO_GL": "egl"})
+
+    def steps_on_disk() -> int:
+        try:
+            return sum(isinstance(e, StepEnded) for e in read_events(out))
+        except RecordingError:
+            return 0
+
+    try:
+        assert wait_until(lambda: steps_on_disk() >= 2, timeout=300, every=0.05)
+        proc.kill()  # SIGKILL, inside step 3
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    got = read_recording(out)
+    steps = [e.step for e in got.events if isinstance(e, StepEnded)]
+    assert steps[:2] == [1, 2] and steps == list(range(1, len(steps) + 1)), steps
+    assert got.note is not None and "cut short" in got.note
+    assert len(steps) < len(STEPS)
+
+
+def _write_rows(path: Path, texts: list[str], fmt: int | None) -> None:
+    rec = rr.RecordingStream("alp3d", recording_id=path.stem)
+    rec.save(str(path))
+    if fmt is not None:
+        rec.log(EVENTS_ENTITY, rr.AnyValues(format=fmt), static=True)
+    rec.send_columns(EVENTS_ENTITY, indexes=[rr.TimeColumn("event", sequence=range(len(texts)))],
+                     columns=rr.AnyValues.columns(json=texts))
+    rec.flush()
+    rec.disconnect()
+
+
+def test_format_1_files_are_read_and_newer_formats_refused_by_name(recording,
+                                                                   tmp_path: Path) -> None:
+    _, _, events = recording
+    some = [e for e in events if not isinstance(e, RealFrame)][:30]
+    old = tmp_path / "format1.rrd"  # how the first recordings stored events
+    _write_rows(old, ["j:" + json.dumps(event_to_dict(e)) for e in some], None)
+    assert stream_hash(read_events(old)) == stream_hash(some)
+    newer = tmp_path / "format9.rrd"
+    _write_rows(newer, [encode_event(e)[0] for e in some], 9)
+    with pytest.raises(RecordingError, match=r"format 9; this alp3d reads formats 1 to 2"):
+        read_events(newer)

@@ -12,10 +12,17 @@ from alp3d_core.planning.agents import (
 from alp3d_core.planning.mcts import MCTSPlanner
 from alp3d_core.planning.replay import TreeRebuilder, split_backups
 from alp3d_core.planning.samplers import CandidateSampler, make_sampler
-from alp3d_core.planning.selection import RULE_TEXT, Decision, Rule, exploration, is_zero_action
+from alp3d_core.planning.selection import (
+    RULE_TEXT,
+    Decision,
+    Rule,
+    exploration,
+    is_zero_action,
+    rule_text,
+)
 from alp3d_core.planning.tree import NO_PARENT, Tree, TreeSnapshot
 
 __all__ = ["NO_PARENT", "RULE_TEXT", "Agent", "CEMAgent", "CandidateSampler", "Decision",
            "GreedyAgent", "MCTSAgent", "MCTSPlanner", "Rule", "Tree", "TreeRebuilder",
            "TreeSnapshot", "exploration", "is_zero_action", "make_sampler",
-           "oracle_calls_per_action", "split_backups"]
+           "oracle_calls_per_action", "rule_text", "split_backups"]

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from alp3d_core.planning.tree import Tree
 
 __all__ = ["RULE_TEXT", "Decision", "RootTable", "Rule", "choose_child", "exploration",
-           "is_zero_action", "make_selector", "root_table"]
+           "is_zero_action", "make_selector", "root_table", "rule_text"]
 
 F64 = NDArray[np.float64]
 
@@ -44,6 +44,14 @@ RULE_TEXT: dict[Rule, str] = {
     Rule.RANDOM: "uniformly at random: no goal estimate",
     Rule.CEM: "CEM best sample",
 }
+
+
+def rule_text(rule: str) -> str:
+    """A person's words for the rule that chose an action (the rule's name if unknown)."""
+    try:
+        return RULE_TEXT[Rule(rule)]
+    except ValueError:
+        return rule
 
 
 @dataclass(frozen=True, slots=True)

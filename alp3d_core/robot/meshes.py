@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 
 from alp3d_core.robot.scene import E3Scene
 
-__all__ = ["ARM_BODIES", "BodyMesh", "body_collision_meshes"]
+__all__ = ["ARM_BODIES", "BodyMesh", "body_collision_meshes", "vertex_normals"]
 
 ARM_BODIES = ("link0", "link1", "link2", "link3", "link4", "link5", "link6", "link7", "hand",
               "left_finger", "right_finger")
@@ -54,3 +54,16 @@ def body_collision_meshes(scene: E3Scene) -> list[BodyMesh]:
             out.append(BodyMesh(name, b, np.concatenate(verts).astype(np.float32),
                                 np.concatenate(faces).astype(np.int32), rgb))
     return out
+
+
+def vertex_normals(mesh: BodyMesh) -> NDArray[np.float32]:
+    """(V, 3) unit normals, each the area-weighted mean of its faces' normals: with them a
+    viewer shades the mesh instead of drawing a flat silhouette."""
+    v = mesh.vertices.astype(np.float64)
+    a, b, c = (v[mesh.faces[:, k]] for k in range(3))
+    face = np.cross(b - a, c - a)  # length = twice the area: the weighting
+    normals = np.zeros_like(v)
+    for k in range(3):
+        np.add.at(normals, mesh.faces[:, k], face)
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    return (normals / np.where(length > 0, length, 1.0)).astype(np.float32)

@@ -15,13 +15,13 @@ from typing import Any
 
 import numpy as np
 import viser
-from numpy.typing import NDArray
 
 from alp3d_core.config import AgentConfig, check_run
 from alp3d_core.errors import Alp3dError
 from alp3d_core.planning import TreeSnapshot
 from alp3d_core.robot import E3Scene, build_scene
 from alp3d_viz.colors import legend_html
+from alp3d_viz.framing import frame_camera, target_box
 from alp3d_viz.live.access import AccessGate
 from alp3d_viz.live.failures import load_failures
 from alp3d_viz.live.inspector import Inspector, build_inspect_tab
@@ -34,26 +34,6 @@ from alp3d_viz.live.world_view import WorldView
 from alp3d_viz.session import PlannerSession, Session
 
 __all__ = ["LiveApp", "check_port_free", "frame_camera", "serve"]
-
-_VIEW_DIRECTION = np.array([0.75, -0.6, 0.45])  # from the workspace towards the camera
-
-
-def _target_box(scene: E3Scene) -> NDArray[np.float64]:
-    """(2, 3): two opposite corners of the box targets are drawn in."""
-    return np.array([scene.config.target_box_min, scene.config.target_box_max])
-
-
-def frame_camera(points: NDArray[np.float64], fov_rad: float = 1.3
-                 ) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
-    """(camera position, look-at) that frame ``points`` (N, 3) from the front right, above."""
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    centre = (lo + hi) / 2
-    radius = max(0.15, float(np.linalg.norm(hi - lo)) / 2)
-    d = _VIEW_DIRECTION / np.linalg.norm(_VIEW_DIRECTION)
-    eye = centre + d * radius / np.sin(fov_rad / 2) * 1.3
-    return (float(eye[0]), float(eye[1]), float(eye[2])), (float(centre[0]),
-                                                           float(centre[1]),
-                                                           float(centre[2]))
 
 
 def check_port_free(host: str, port: int) -> None:
@@ -94,7 +74,7 @@ class LiveApp:
         # Shadows are the largest cost of a frame in software WebGL (no GPU): seconds per
         # change of the scene.
         self.server.scene.configure_default_lights(cast_shadow=False)
-        position, look_at = frame_camera(_target_box(self.scene))
+        position, look_at = frame_camera(target_box(self.scene))
         self.server.initial_camera.position = position
         self.server.initial_camera.look_at = look_at
         self.access = AccessGate(self.server, token)
@@ -204,7 +184,7 @@ class LiveApp:
 
     def frame_tree(self, client: viser.ClientHandle | None = None) -> None:
         """Point the camera(s) at the target box and the live tree."""
-        pts = _target_box(self.scene)
+        pts = target_box(self.scene)
         snap = self._snap
         if snap is not None:
             pts = np.vstack([pts, snap.tcp[snap.alive]])

@@ -7,18 +7,10 @@ from collections.abc import Sequence
 
 from alp3d_core.e3.protocol import STEPS, is_memory_step, step_goal_text
 from alp3d_core.events import ActionChosen, StepEnded
-from alp3d_core.planning import RULE_TEXT, Rule, TreeSnapshot
+from alp3d_core.planning import TreeSnapshot, rule_text
 from alp3d_viz.session import SessionStatus
 
 __all__ = ["rule_text", "status_text", "steps_markdown", "stop_reason", "why_markdown"]
-
-
-def rule_text(rule: str) -> str:
-    """A person's words for the rule that chose an action."""
-    try:
-        return RULE_TEXT[Rule(rule)]
-    except ValueError:
-        return rule
 
 
 def why_markdown(choice: ActionChosen) -> str:

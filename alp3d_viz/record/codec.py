@@ -1,30 +1,132 @@
-"""How a recording stores raw events: one text value per event, JSON (``j:``) or, for large
-events (frames), JSON compressed with zlib and base64-encoded (``z:``)."""
+"""How a recording stores raw events (recording format 2).
+
+Each event is one row of the ``events`` entity: a ``json`` text with its fields and a
+``blob`` of bytes. Arrays travel inside the JSON as dtype, shape and raw bytes, except the
+pixels of camera frames (real and imagined), which go into the blob as encoded images:
+
+* RGB as JPEG at quality :data:`JPEG_QUALITY` (lossless: PNG); a real frame's RGB that the
+  recording also shows as a camera image is not stored twice: the event names that image's
+  entity (``ref``) and the reader takes its JPEG at the event's index;
+* depth as a 16-bit PNG in steps of 1 mm (so within 0.5 mm), up to 65.535 m, beyond MuJoCo's
+  far plane here (lossless: the float32 values, zlib-compressed);
+* segmentation as a 16-bit PNG, always lossless.
+
+Format 1 (events as ``j:`` JSON, or ``z:`` zlib-compressed base64 JSON) is still read.
+"""
 
 from __future__ import annotations
 
-import base64
+import dataclasses
+import io
 import json
 import zlib
+from collections.abc import Callable
+from typing import Any
 
-from alp3d_core.events import Event, event_from_dict, event_to_dict
+import numpy as np
+from numpy.typing import NDArray
+from PIL import Image
 
-__all__ = ["decode_event", "encode_event"]
+from alp3d_core.events import Event, event_from_dict
+from alp3d_core.events.codec import encode_value
+from alp3d_core.events.codec import event_to_dict as _event_to_dict
 
-
-def encode_event(event: Event) -> str:
-    """An event as stored in a recording: JSON (``j:``), or for large events (frames) JSON
-    zlib-compressed and base64-encoded (``z:``, about 5x smaller)."""
-    raw = json.dumps(event_to_dict(event), separators=(",", ":"))
-    if len(raw) < 4096:
-        return "j:" + raw
-    return "z:" + base64.b64encode(zlib.compress(raw.encode(), 6)).decode()
+__all__ = ["FORMAT", "JPEG_QUALITY", "MissingImage", "decode_event", "encode_event", "jpeg"]
 
 
-def decode_event(text: str) -> Event:
-    """Inverse of :func:`encode_event`."""
+class MissingImage(ValueError):
+    """A frame's RGB lives in a camera image the file does not hold (it was cut short)."""
+
+FORMAT = 2
+JPEG_QUALITY = 90
+_PIXELS = ("rgb", "depth", "segmentation")
+_DEPTH_STEP_M = 1e-3
+
+
+def _png(a: NDArray[Any]) -> bytes:
+    buf = io.BytesIO()
+    Image.fromarray(a).save(buf, format="PNG", compress_level=6)
+    return buf.getvalue()
+
+
+def _encode_pixels(name: str, a: NDArray[Any], lossless: bool) -> tuple[str, bytes]:
+    if name == "rgb":
+        if lossless:
+            return "png", _png(np.ascontiguousarray(a, np.uint8))
+        return "jpeg", jpeg(a)
+    if name == "depth":
+        if lossless:
+            return "zlib", zlib.compress(np.ascontiguousarray(a).tobytes(), 6)
+        steps = np.clip(np.rint(np.nan_to_num(a, nan=0.0) / _DEPTH_STEP_M), 0, 65535)
+        return "png-depth", _png(steps.astype(np.uint16))
+    return "png-seg", _png((a.astype(np.int32) + 32768).astype(np.uint16))
+
+
+def _decode_pixels(codec: str, dtype: str, shape: list[int], data: bytes) -> NDArray[Any]:
+    if codec == "zlib":
+        return np.frombuffer(zlib.decompress(data), dtype=np.dtype(dtype)).reshape(shape).copy()
+    img = np.array(Image.open(io.BytesIO(data)))
+    if codec == "png-depth":
+        img = img.astype(np.float32) * np.float32(_DEPTH_STEP_M)
+    elif codec == "png-seg":
+        img = img.astype(np.int32) - 32768
+    if list(img.shape) != list(shape):
+        raise ValueError(f"a frame decoded to shape {img.shape}, expected {tuple(shape)}")
+    return img.astype(np.dtype(dtype), copy=False)
+
+
+def jpeg(rgb: NDArray[np.uint8]) -> bytes:
+    """RGB as the recording's JPEG."""
+    buf = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(rgb, np.uint8)).save(buf, format="JPEG",
+                                                              quality=JPEG_QUALITY)
+    return buf.getvalue()
+
+
+def encode_event(event: Event, *, lossless: bool = False,
+                 rgb_ref: str | None = None) -> tuple[str, bytes]:
+    """An event as stored in a recording: (JSON text, blob of encoded frames). ``rgb_ref``:
+    the entity whose JPEG at this event's index holds the frame's RGB (not stored again)."""
+    if not any(f.name in _PIXELS for f in dataclasses.fields(event)):  # type: ignore[arg-type]
+        return json.dumps(_event_to_dict(event), separators=(",", ":")), b""
+    out: dict[str, Any] = {"kind": event.kind}
+    blob = bytearray()
+    for f in dataclasses.fields(event):  # type: ignore[arg-type]
+        value = getattr(event, f.name)
+        if f.name == "rgb" and rgb_ref is not None and isinstance(value, np.ndarray):
+            out[f.name] = {"__img__": ["ref", value.dtype.str, list(value.shape), rgb_ref]}
+        elif f.name in _PIXELS and isinstance(value, np.ndarray):
+            codec, data = _encode_pixels(f.name, value, lossless)
+            out[f.name] = {"__img__": [codec, value.dtype.str, list(value.shape), len(blob),
+                                       len(blob) + len(data)]}
+            blob += data
+        else:
+            out[f.name] = encode_value(value)
+    return json.dumps(out, separators=(",", ":")), bytes(blob)
+
+
+def decode_event(text: str, blob: bytes = b"",
+                 image: Callable[[str], bytes | None] | None = None) -> Event:
+    """Inverse of :func:`encode_event`; also reads format 1 texts. ``image(entity)``: the
+    encoded image that entity holds at this event's index (for ``ref`` frames)."""
     if text.startswith("j:"):
         return event_from_dict(json.loads(text[2:]))
     if text.startswith("z:"):
+        import base64  # noqa: PLC0415 - format 1 only
+
         return event_from_dict(json.loads(zlib.decompress(base64.b64decode(text[2:]))))
-    raise ValueError("unknown event encoding")
+    if not text.startswith("{"):
+        raise ValueError("unknown event encoding")
+    d = json.loads(text)
+    for k, v in d.items():
+        if isinstance(v, dict) and "__img__" in v:
+            codec, dtype, shape, *where = v["__img__"]
+            if codec == "ref":
+                data = image(where[0]) if image is not None else None
+                if data is None:
+                    raise MissingImage(f"the {k} of a {d.get('kind')} event lives in "
+                                     f"{where[0]}, which has no image at that event")
+                d[k] = _decode_pixels("jpeg", dtype, shape, data)
+            else:
+                d[k] = _decode_pixels(codec, dtype, shape, blob[where[0]:where[1]])
+    return event_from_dict(d)

@@ -21,7 +21,7 @@ __all__ = ["record_episodes", "rerun_binary", "web_viewer_url"]
 
 
 def record_episodes(config: AgentConfig, *, seed: int, episodes: list[int], out: Path,
-                    frames: bool = True, imagined_every: int = 1,
+                    frames: bool = True, imagined_every: int = 1, lossless: bool = False,
                     progress: bool = True) -> list[EpisodeResult]:
     """Run and record episodes into one .rrd; returns their results. Interrupted runs keep
     every complete step (the sink flushes at each step end); a run that completes no step
@@ -33,8 +33,9 @@ def record_episodes(config: AgentConfig, *, seed: int, episodes: list[int], out:
     # an old recording is not lost to a run that fails at once.
     partial = partial_path(out)
     rec.save(str(partial))
-    sink = RerunSink(rec, frames=frames, imagined_every=imagined_every)
+    sink = RerunSink(rec, frames=frames, imagined_every=imagined_every, lossless=lossless)
     results = []
+    moved = False
     bar = tqdm(total=len(episodes) * len(STEPS), unit="step", disable=not progress,
                dynamic_ncols=True)
     try:
@@ -50,12 +51,16 @@ def record_episodes(config: AgentConfig, *, seed: int, episodes: list[int], out:
                     break
                 if point == "step":
                     bar.update(1)
+                    if not moved:
+                        # The file now holds a complete step: it takes the target's name, and
+                        # rerun goes on writing into it (the same file, renamed). From here a
+                        # kill at any moment leaves `out` holding every step flushed so far.
+                        os.replace(partial, out)
+                        moved = True
     finally:
         bar.close()
         sink.close()
-        if sink.steps_written:
-            os.replace(partial, out)
-        else:
+        if not moved:
             partial.unlink(missing_ok=True)
     return results
 

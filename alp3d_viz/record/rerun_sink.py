@@ -12,7 +12,8 @@ global one). Entity layout::
     imagined                    imagined frames of evaluated nodes (all, or every k-th)
     metrics/task/*, metrics/planner/*   best Q, distance, success; simulations per cycle
     log                         a text log of events
-    events                      every event as JSON, in order: the file alone rebuilds them
+    events                      every event (JSON text, frames as encoded images), in order:
+                                the file alone rebuilds them (``record.codec``, format 2)
 
 Timelines: ``event`` (index of the event), ``simulation``, ``action``, ``step``, ``episode``.
 The recording is flushed at the end of every E3 step, so a crash or Ctrl-C leaves a file that
@@ -53,9 +54,9 @@ from alp3d_core.events import (
     StepEnded,
     StepStarted,
 )
-from alp3d_core.planning import TreeRebuilder
+from alp3d_core.planning import TreeRebuilder, rule_text
 from alp3d_core.robot import TARGET_RGBA, E3Scene, build_scene
-from alp3d_viz.record.codec import encode_event
+from alp3d_viz.record.codec import FORMAT, encode_event, jpeg
 from alp3d_viz.record.scene_log import (
     blueprint,
     log_body_poses,
@@ -64,22 +65,40 @@ from alp3d_viz.record.scene_log import (
     rgb255,
 )
 
-__all__ = ["EVENTS_ENTITY", "RerunSink"]
+__all__ = ["CAMERA_IMAGES", "EVENTS_ENTITY", "RerunSink", "decision_text"]
 
 EVENTS_ENTITY = "events"
+# Where real frames are shown; a real frame's event takes its RGB from there.
+CAMERA_IMAGES = ("world/anchor/camera/rgb", "cameras/workspace/rgb")
 # What the planner sends while it searches: handled in bulk after the cycle.
 _SEARCH_EVENTS = frozenset({Backups, NodeExpanded, NodeEvaluated, ImaginedFrame, StatsReset,
                             PlanningStarted, PlanningEnded, ActionChosen, RootAdvanced})
+
+
+def decision_text(e: ActionChosen) -> str:
+    """One line of the text log: which child a cycle chose, by which rule, against what."""
+    if not e.children:
+        return f"cycle {e.cycle}: {rule_text(e.rule)}"
+    k = e.children.index(e.chosen) if e.chosen in e.children else -1
+    chosen = (f"node {e.chosen} (Q {e.q[k]:.4f}, {e.visits[k]} visits)" if k >= 0
+              else f"node {e.chosen}")
+    best_other = max((q for j, q in enumerate(e.q) if j != k and not math.isnan(q)),
+                     default=math.nan)
+    return (f"cycle {e.cycle}: {rule_text(e.rule)} -> {chosen} of {len(e.children)} "
+            f"children; best other Q {best_other:.4f}")
 
 
 class RerunSink(BaseSink):
     """Turns events into a rerun recording (see the module docstring)."""
 
     def __init__(self, rec: rr.RecordingStream, *, frames: bool = True,
-                 imagined_every: int = 1) -> None:
+                 imagined_every: int = 1, lossless: bool = False) -> None:
         """``frames``: log real camera frames; ``imagined_every``: log every k-th imagined
-        frame (0: none)."""
+        frame (0: none); ``lossless``: store the frames' pixels exactly (PNG and zlib, not
+        JPEG and 0.1 mm depth steps; see :mod:`alp3d_viz.record.codec`)."""
         self.rec = rec
+        self._lossless = lossless
+        self._rgb_refs: dict[int, str] = {}  # event index -> the camera image holding its RGB
         self.wants_frames = frames
         self.wants_imagined_frames = imagined_every > 0
         self._frames = frames
@@ -104,8 +123,9 @@ class RerunSink(BaseSink):
             AnchorUpdated: self._anchor_updated, RealFrame: self._real_frame,
             Perceived: self._perceived, MemoryUpdated: self._memory_updated,
             StepEnded: self._step_ended, EpisodeEnded: self._episode_ended}
-        rec.send_blueprint(blueprint())
+        rec.send_blueprint(blueprint())  # the default scene; every E3 scene has this box
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        rec.log(EVENTS_ENTITY, rr.AnyValues(format=FORMAT), static=True)
 
     # -- the sink ----------------------------------------------------------------------------
     def handle(self, event: Event) -> None:
@@ -179,13 +199,16 @@ class RerunSink(BaseSink):
             return
         rec = self.rec
         h, w = (event.rgb if event.rgb is not None else event.depth).shape[:2]  # type: ignore[union-attr]
-        path = "world/anchor/camera" if event.camera == "wrist" else "cameras/workspace"
+        path = CAMERA_IMAGES[0 if event.camera == "wrist" else 1].removesuffix("/rgb")
         if event.camera == "wrist":
             rec.log(path, rr.Pinhole(image_from_camera=event.intrinsics, resolution=[w, h],
                                      camera_xyz=rr.ViewCoordinates.RUB,
                                      image_plane_distance=0.05))
         if event.rgb is not None:
-            rec.log(f"{path}/rgb", rr.Image(event.rgb).compress(jpeg_quality=85))
+            rec.log(f"{path}/rgb", rr.EncodedImage(contents=jpeg(event.rgb),
+                                                   media_type="image/jpeg"))
+            if not self._lossless:  # the event points at this image instead of a copy
+                self._rgb_refs[self._index - 1] = f"{path}/rgb"
 
     def _perceived(self, event: Perceived) -> None:
         if len(event.labels):
@@ -230,8 +253,7 @@ class RerunSink(BaseSink):
                 self.rec.log("metrics/planner/simulations_per_cycle",
                              rr.Scalars(float(e.simulations)))
             elif isinstance(e, ActionChosen):
-                self.rec.log("log", rr.TextLog(f"cycle {e.cycle}: {e.rule} -> node {e.chosen}",
-                                               level=rr.TextLogLevel.DEBUG))
+                self.rec.log("log", rr.TextLog(decision_text(e)))
         self._planning = []
 
     def _catch_up(self) -> None:
@@ -251,7 +273,8 @@ class RerunSink(BaseSink):
                 if k > 0 and (self._imagined_seen - 1) % k == 0 and event.rgb is not None:
                     self.rec.set_time("event", sequence=self._index - 1)
                     self.rec.set_time("simulation", sequence=self._simulation)
-                    self.rec.log("imagined", rr.Image(event.rgb).compress(jpeg_quality=85))
+                    self.rec.log("imagined", rr.EncodedImage(contents=jpeg(event.rgb),
+                                                             media_type="image/jpeg"))
         self._applied = len(self._pending)
 
     def _flush_events(self) -> None:
@@ -260,12 +283,15 @@ class RerunSink(BaseSink):
         if not self._pending:
             return
         first = self._index - len(self._pending)
-        values = [encode_event(e) for e in self._pending]
+        rows = [encode_event(e, lossless=self._lossless, rgb_ref=self._rgb_refs.pop(first + k,
+                                                                                   None))
+                for k, e in enumerate(self._pending)]
         self._pending, self._applied = [], 0
         self.rec.send_columns(
             EVENTS_ENTITY,
-            indexes=[rr.TimeColumn("event", sequence=range(first, first + len(values)))],
-            columns=rr.AnyValues.columns(json=values))
+            indexes=[rr.TimeColumn("event", sequence=range(first, first + len(rows)))],
+            columns=rr.AnyValues.columns(json=[t for t, _ in rows],
+                                         blob=[np.frombuffer(b, np.uint8) for _, b in rows]))
 
     def close(self) -> None:
         """Flush everything and finish the file (writes its footer)."""

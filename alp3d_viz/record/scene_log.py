@@ -7,22 +7,29 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from alp3d_core.config import SceneConfig
 from alp3d_core.events import ActionChosen
 from alp3d_core.planning import TreeSnapshot
 from alp3d_core.robot import E3Scene
-from alp3d_core.robot.meshes import ARM_BODIES, body_collision_meshes
+from alp3d_core.robot.meshes import ARM_BODIES, body_collision_meshes, vertex_normals
 from alp3d_viz.colors import GOLD, q_colors
+from alp3d_viz.framing import frame_camera
 
 __all__ = ["blueprint", "log_body_poses", "log_robot_meshes", "log_tree", "rgb255"]
 
 _ROBOT_BODIES = ARM_BODIES
 
 
-def blueprint() -> rrb.Blueprint:
-    """3D view beside the camera images, time series and the text log."""
+def blueprint(scene_config: SceneConfig | None = None) -> rrb.Blueprint:
+    """3D view beside the camera images, time series and the text log; the 3D view opens
+    framed on the target box (where the tree grows), as the live page does."""
+    cfg = scene_config or SceneConfig()
+    eye, look = frame_camera(np.array([cfg.target_box_min, cfg.target_box_max]))
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(origin="world", name="scene and search tree"),
+            rrb.Spatial3DView(origin="world", name="scene and search tree",
+                              eye_controls=rrb.EyeControls3D(position=eye, look_target=look,
+                                                             eye_up=(0.0, 0.0, 1.0))),
             rrb.Vertical(
                 rrb.Horizontal(
                     rrb.Spatial2DView(origin="world/anchor/camera", name="wrist (anchor)"),
@@ -45,12 +52,13 @@ def rgb255(rgba: tuple[float, ...]) -> list[int]:
 
 
 def log_robot_meshes(rec: rr.RecordingStream, scene: E3Scene) -> None:
-    """The arm's collision meshes, once per recording (static), one entity per body."""
+    """The arm's collision meshes in the Panda's colours, shaded (vertex normals), once per
+    recording (static), one entity per body. The visual meshes (136k triangles) would take
+    about 3 MB of every file; these take a tenth of that."""
     for mesh in body_collision_meshes(scene):
         rec.log(f"world/robot/{mesh.name}/mesh", rr.Mesh3D(
             vertex_positions=mesh.vertices, triangle_indices=mesh.faces.astype(np.uint32),
-            vertex_colors=np.tile(np.array(mesh.rgb, np.uint8), (len(mesh.vertices), 1))),
-            static=True)
+            vertex_normals=vertex_normals(mesh), albedo_factor=[*mesh.rgb, 255]), static=True)
 
 
 def log_body_poses(rec: rr.RecordingStream, scene: E3Scene, data: mujoco.MjData,
