@@ -57,27 +57,25 @@ def port(text: str) -> int:
     return _integer(text, 1, 65535, "a port from 1 to 65535")
 
 
-def speed(text: str) -> float:
-    """argparse type: physical actions per second, 0 (as fast as possible) to 20."""
+def _number(text: str, low: float, high: float, accepted: str) -> float:
+    """A float from ``low`` to ``high``; anything else (NaN too) refused naming ``accepted``."""
     try:
         value = float(text)
     except ValueError:
         value = math.nan
-    if not 0.0 <= value <= 20.0:
-        raise argparse.ArgumentTypeError("must be actions per second from 0 (as fast as "
-                                         f"possible) to 20, got {text!r}")
+    if not low <= value <= high:
+        raise argparse.ArgumentTypeError(f"must be {accepted}, got {text!r}")
     return value
+
+
+def speed(text: str) -> float:
+    """argparse type: physical actions per second, 0 (as fast as possible) to 20."""
+    return _number(text, 0.0, 20.0, "actions per second from 0 (as fast as possible) to 20")
 
 
 def minutes(text: str) -> float:
     """argparse type: a duration in minutes, 0 to 600."""
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not 0.0 <= value <= 600.0:
-        raise argparse.ArgumentTypeError(f"must be minutes from 0 to 600, got {text!r}")
-    return value
+    return _number(text, 0.0, 600.0, "minutes from 0 to 600")
 
 
 def int_list(text: str, what: str) -> list[int]:
