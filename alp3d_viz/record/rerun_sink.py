@@ -95,9 +95,10 @@ class RerunSink(BaseSink):
                  imagined_every: int = 1, lossless: bool = False) -> None:
         """``frames``: log real camera frames; ``imagined_every``: log every k-th imagined
         frame (0: none); ``lossless``: store the frames' pixels exactly (PNG and zlib, not
-        JPEG and 0.1 mm depth steps; see :mod:`alp3d_viz.record.codec`)."""
+        JPEG and 1 mm depth steps; see :mod:`alp3d_viz.record.codec`). Runs with the learned
+        world model always store them exactly."""
         self.rec = rec
-        self._lossless = lossless
+        self._lossless_asked = self._lossless = lossless
         self._rgb_refs: dict[int, str] = {}  # event index -> the camera image holding its RGB
         self.wants_frames = frames
         self.wants_imagined_frames = imagined_every > 0
@@ -148,6 +149,10 @@ class RerunSink(BaseSink):
         self._episode = event.episode
         rec.set_time("episode", sequence=event.episode)
         cfg = json.loads(event.config_json)
+        # The inspector rebuilds a learned world model's latent reference from the recorded
+        # wrist frames (Eq. 2 replayed): that needs them exact, so such runs store frames
+        # losslessly whatever was asked.
+        self._lossless = self._lossless_asked or cfg["agent"].get("world_model") == "latent"
         self._scene = build_scene(config_from_dict(SceneConfig, cfg["scene"]))
         self._data = self._scene.new_data()
         if not self._static_done:
