@@ -53,7 +53,9 @@ def table(r: dict[str, Any]) -> str:
          f"only rendering the real frames: {f(r.get('record_planning_slowdown_frames_only'))}x"),
         ("recording to .rrd: whole episode wall time", f(r.get("record_episode_slowdown"))
          + "x", "—", "", f"without real frames {f(r.get('record_episode_slowdown_no_frames'))}x;"
-         f" MuJoCo WM with imagined frames {f(r.get('record_episode_slowdown_imagined'))}x"),
+         f" MuJoCo WM with imagined frames {f(r.get('record_episode_slowdown_imagined'))}x; "
+         f"no recorder, only rendering the real RGB frames it records (MuJoCo, software GL): "
+         f"{f(r.get('record_episode_slowdown_frames_only'))}x"),
         ("simulations / wall second, live viser + browser", f(r["sink_ratio_viser"]) + "x",
          "—", "", f"playing at full speed, drawing, browser connected: "
          f"{r['viser_detail'].get('browser')}"),
