@@ -206,3 +206,23 @@ def test_a_results_file_failure_with_a_bad_seed_is_refused(tmp_path: Path) -> No
         assert wait_until(lambda: a.session.status().cycles == 1)
     finally:
         a.close()
+
+
+@pytest.mark.parametrize("doc", [
+    '{"failures": 5}', '["abc"]', '[{}]', '{"a": 1}', '',
+    '{"protocol": "E3", "failures": [], "config": []}',
+    '{"protocol": "E3", "failures": [], "config": "paper"}',
+    '{"protocol": "E3", "failures": [{"variant": "3d-alp"}], "config": {"variants": {}}}',
+    '{"protocol": "E3", "failures": [], "config": {"variants": {"3d-alp": [1]}}}',
+])
+def test_results_files_of_any_other_shape_are_refused_in_one_line(doc: str,
+                                                                  tmp_path: Path) -> None:
+    path = tmp_path / "r.json"
+    path.write_text(doc)
+    out = subprocess.run([sys.executable, "-m", "alp3d_cli", "live", "--results", str(path),
+                          "--port", str(free_port())], capture_output=True, text=True,
+                         timeout=120, check=False, env={**os.environ, "MUJOCO_GL": "egl"})
+    assert out.returncode == 2, out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and "is not an E3 results file" in lines[0], out.stderr
+    assert "Traceback" not in out.stderr
