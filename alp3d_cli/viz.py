@@ -34,10 +34,10 @@ __all__ = ["register"]
 
 
 def _cmd_live(a: argparse.Namespace) -> int:
-    from alp3d_viz.live.access import needs_token, new_token  # noqa: PLC0415 - viz extra, on use
+    from alp3d_viz.live.access import LOCAL_HOSTS, needs_token, new_token  # noqa: PLC0415 - viz extra, on use
     from alp3d_viz.live.app import LiveApp, serve  # noqa: PLC0415 - viz extra, on use
 
-    if a.host not in ("127.0.0.1", "localhost", "::1") and not a.expose:
+    if a.host not in LOCAL_HOSTS and not a.expose:
         raise Alp3dError(f"--host {a.host} would expose the debugger beyond this machine; "
                          "add --expose to mean it")
     if a.no_token and not a.expose:

@@ -11,7 +11,8 @@ from typing import Any
 
 from playwright.sync_api import Page
 
-from alp3d_viz.bench.live_updates import CHROMIUM, _free_port, _page, _text, _wait
+from alp3d_viz.bench.chromium import CHROMIUM, free_port, page_text, wait_until
+from alp3d_viz.bench.chromium import page as chromium_page
 from alp3d_viz.live.app import LiveApp
 from alp3d_viz.record.rrd_io import read_events
 from alp3d_viz.session import RecordedSession
@@ -35,9 +36,9 @@ def _timed(page: Page, app: LiveApp, act: Any) -> float:
     before = app.session.status()
     t = time.perf_counter()
     act()
-    assert _wait(lambda: app.session.status() != before, every=0.002, timeout=60)
+    assert wait_until(lambda: app.session.status() != before, every=0.002, timeout=60)
     # The status line is written last in a redraw: once the page shows it, it shows the rest.
-    assert _wait(lambda: _shown(app) in _text(page) and app.session.status() != before
+    assert wait_until(lambda: _shown(app) in page_text(page) and app.session.status() != before
                  and f"event {_position(app)} of " in _shown(app), every=0.005,
                  timeout=60)
     return (time.perf_counter() - t) * 1e3
@@ -75,12 +76,12 @@ def inspect_steps(path: Path = SAMPLE) -> dict[str, Any]:
         return {"inspect_error": "no chromium"}
     session = RecordedSession(read_events(path))
     # As `alp3d inspect` opens it: paused after the first planning cycle.
-    app = LiveApp(session.config, port=_free_port(), session=session, start_playing=False,
+    app = LiveApp(session.config, port=free_port(), session=session, start_playing=False,
                   first_cycle=True)
     steps: list[float] = []
     scrubs: list[float] = []
     try:
-        with _page() as page:
+        with chromium_page() as page:
             t0 = time.perf_counter()
             page.goto(app.url)
             page.get_by_text("Step one planning cycle").wait_for(timeout=60_000)

@@ -5,14 +5,13 @@ from __future__ import annotations
 
 import os
 import socket
-import tempfile
 import threading
 import time
 from typing import Any
 
-from playwright.sync_api import sync_playwright
-
 from alp3d_core import AgentConfig, MCTSConfig
+from alp3d_viz.bench.chromium import CHROMIUM
+from alp3d_viz.bench.chromium import page as chromium_page
 from alp3d_viz.live.app import LiveApp
 from alp3d_viz.session import PlannerSession
 
@@ -70,22 +69,14 @@ def viser_ratio(quick: bool) -> tuple[float | None, dict[str, Any]]:
 
 
 def _browse(url: str, stop: threading.Event, info: dict[str, Any]) -> None:
-    chromium = "/usr/bin/chromium"
-    if not os.path.exists(chromium):
+    if not os.path.exists(CHROMIUM):
         info["error"] = "no chromium"
         return
     try:
-        with tempfile.TemporaryDirectory() as profile, sync_playwright() as p:
-            ctx = p.chromium.launch_persistent_context(
-                profile, executable_path=chromium, headless=True,
-                args=["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                      "--disable-background-networking", "--disable-component-update",
-                      "--disable-sync", "--enable-unsafe-swiftshader"])
-            page = ctx.new_page()
+        with chromium_page(viewport=None) as page:
             page.goto(url)
             page.get_by_text("Step one planning cycle").wait_for(timeout=60_000)
             info["browser"] = info["loaded"] = True
             stop.wait(120)
-            ctx.close()
     except Exception as exc:
         info["error"] = f"{type(exc).__name__}: {exc}"

@@ -12,27 +12,22 @@ from __future__ import annotations
 import dataclasses
 import functools
 import os
-import socket
 import statistics
-import tempfile
 import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 import viser
-from playwright.sync_api import Page, sync_playwright
+from playwright.sync_api import Page
 
 from alp3d_core import AgentConfig, MCTSConfig
+from alp3d_viz.bench.chromium import CHROMIUM, free_port, page_text, wait_until
+from alp3d_viz.bench.chromium import page as chromium_page
 from alp3d_viz.live.app import LiveApp
 
 __all__ = ["live_updates"]
 
-CHROMIUM = "/usr/bin/chromium"
-FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-         "--disable-background-networking", "--disable-component-update", "--disable-sync",
-         "--enable-unsafe-swiftshader"]
 # (depth, build simulations): B=8 with the directed sampler grows deep along the promising
 # line, and the next cycle keeps most of it. At D=8 a build cycle of S/2 simulations makes a
 # tree of about S nodes; D=8 saturates near 6,500 nodes (every line it exploits is expanded to
@@ -42,39 +37,12 @@ SIZES = {"100": (8, 50), "1k": (8, 500), "10k": (12, 6500)}
 TIMED_SIMS = 64
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-@contextmanager
-def _page() -> Iterator[Page]:
-    with tempfile.TemporaryDirectory() as profile, sync_playwright() as p:
-        ctx = p.chromium.launch_persistent_context(profile, executable_path=CHROMIUM,
-                                                   headless=True, args=FLAGS,
-                                                   viewport={"width": 1400, "height": 850})
-        try:
-            yield ctx.new_page()
-        finally:
-            ctx.close()
-
-
 def _wait(predicate: Callable[[], bool], timeout: float = 120.0, every: float = 0.01) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if predicate():
-            return True
-        time.sleep(every)
-    return False
-
-
-def _text(page: Page) -> str:
-    return str(page.evaluate("document.body.textContent"))  # no layout, unlike innerText
+    return wait_until(predicate, timeout, every)
 
 
 def _shows(page: Page, text: str) -> bool:
-    return text in _text(page)
+    return text in page_text(page)
 
 
 def _live_size(page: Page, app: LiveApp, depth: int, build_sims: int,
@@ -90,11 +58,11 @@ def _live_size(page: Page, app: LiveApp, depth: int, build_sims: int,
         assert _wait(lambda: app.session.status().cycles == 1 and not app.session.status().running)
         app.session.configure(dataclasses.replace(base, mcts=dataclasses.replace(
             base.mcts, budget_sims=TIMED_SIMS)))
-        assert _wait(lambda: "cycle 1 done" in _text(page), every=0.05)
+        assert _wait(lambda: "cycle 1 done" in page_text(page), every=0.05)
         time.sleep(0.5)  # let the page settle
         t = time.perf_counter()
         page.get_by_text("Step one planning cycle").click()
-        assert _wait(lambda: "cycle 2 done" in _text(page), every=0.005)
+        assert _wait(lambda: "cycle 2 done" in page_text(page), every=0.005)
         times.append((time.perf_counter() - t) * 1e3)
         stats = app.tree.last
         sent.append(stats.bytes_sent)
@@ -107,7 +75,7 @@ def _live_size(page: Page, app: LiveApp, depth: int, build_sims: int,
 
 def _floor(page: Page, n: int, reps: int) -> float:
     """A bare viser server: a click replaces an n-point cloud and updates a text."""
-    server = viser.ViserServer(host="127.0.0.1", port=_free_port(), verbose=False)
+    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
     rng = np.random.default_rng(0)
     text = server.gui.add_markdown("round 0")
     button = server.gui.add_button("Replace the cloud")
@@ -143,9 +111,9 @@ def live_updates(quick: bool) -> dict[str, Any]:
         return {"live_update_error": "no chromium"}
     reps = 3 if quick else 5
     out: dict[str, Any] = {}
-    app = LiveApp(AgentConfig(), port=_free_port(), start_playing=False)
+    app = LiveApp(AgentConfig(), port=free_port(), start_playing=False)
     try:
-        with _page() as page:
+        with chromium_page() as page:
             page.goto(app.url)
             page.get_by_text("Step one planning cycle").wait_for(timeout=60_000)
             for size, (depth, build) in SIZES.items():
@@ -157,7 +125,7 @@ def live_updates(quick: bool) -> dict[str, Any]:
                 out[f"live_redraw_bytes_full_{size}"] = r["bytes_full"]
     finally:
         app.close()
-    with _page() as page:
+    with chromium_page() as page:
         out["live_floor_ms_10k"] = _floor(page, int(out["live_nodes_10k"]), reps)
     out["live_floor_ratio_10k"] = out["live_update_ms_10k"] / out["live_floor_ms_10k"]
     out["live_redraw_share_10k"] = out["live_redraw_bytes_10k"] / out["live_redraw_bytes_full_10k"]

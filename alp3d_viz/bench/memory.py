@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import os
 import re
-import socket
 import subprocess
 import sys
 import threading
@@ -20,6 +19,7 @@ from typing import Any
 
 from alp3d_core.config import MAX_BRANCHING, MAX_BUDGET_SIMS, MAX_DEPTH, MCTSConfig
 from alp3d_core.processes import end_process
+from alp3d_viz.bench.chromium import free_port
 
 __all__ = ["live_rss"]
 
@@ -33,15 +33,9 @@ def _rss_mb(pid: int) -> float | None:
     return int(m.group(1)) / 1024 if m else None
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
 def live_rss(minutes: float, every_s: float = 5.0) -> dict[str, Any]:
     """RSS of ``alp3d live`` at the largest settings over ``minutes`` (figures in MB)."""
-    args = ["live", "--port", str(_free_port()), "--play", "--speed", "0",
+    args = ["live", "--port", str(free_port()), "--play", "--speed", "0",
             "--depth", str(MAX_DEPTH), "--branching", str(MAX_BRANCHING),
             "--sims", str(MAX_BUDGET_SIMS)]
     proc = subprocess.Popen([sys.executable, "-m", "alp3d_cli", *args],

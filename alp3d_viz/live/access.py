@@ -23,9 +23,9 @@ from urllib.parse import unquote
 
 import viser
 
-__all__ = ["AccessGate", "needs_token", "new_token"]
+__all__ = ["LOCAL_HOSTS", "AccessGate", "needs_token", "new_token"]
 
-_LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1")
+LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1")  # addresses only this machine reaches
 
 
 def new_token() -> str:
@@ -93,4 +93,4 @@ class AccessGate:
 def needs_token(host: str, expose: bool, no_token: bool) -> bool:
     """Whether a server on ``host`` asks for a token: exposed servers do, unless the user
     says the network is trusted."""
-    return (expose or host not in _LOCAL_HOSTS) and not no_token
+    return (expose or host not in LOCAL_HOSTS) and not no_token

@@ -190,14 +190,17 @@ class RecordedSession(Waitable):
             self._reason = f"back one {granularity}"
 
     def seek(self, position: int) -> None:
-        """Show the state after the first ``position`` events (0 to :attr:`length`): from the
-        nearest keyframe at or before it, else from the start."""
+        """Show the state after the first ``position`` events (0 to :attr:`length`): from
+        where the session is when that is the nearest point before it, else from the nearest
+        keyframe at or before it, else from the start."""
         if not 0 <= position <= len(self.events):
             raise ValueError(f"position {position} is outside the recording (0 to "
                              f"{len(self.events)} events)")
         with self._lock:
             k = bisect.bisect_right([f.position for f in self._keyframes], position) - 1
-            if k >= 0 and self._keyframes_usable():
+            if self._pos <= position and (k < 0 or self._keyframes[k].position <= self._pos):
+                pass  # forwards, with no keyframe nearer: go on from here
+            elif k >= 0 and self._keyframes_usable():
                 kf = self._keyframes[k]
                 self._tree = copy.deepcopy(kf.tree)
                 for sink, state in zip(self._sinks, kf.sinks):
