@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from alp3d_core.config import AgentConfig
-from alp3d_core.e3.presets import preset
+from alp3d_core.e3.presets import ADDITIONS, preset, with_additions
 from alp3d_core.errors import Alp3dError
 
 __all__ = [
@@ -129,6 +129,14 @@ def add_agent_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--threshold", type=float, help="success radius (m)")
     g.add_argument("--actions-per-step", type=int, help="physical actions per step")
     g.add_argument("--stop-radius", type=float, help="end a step early within this radius (m)")
+    names = ", ".join(ADDITIONS)
+    g.add_argument("--with", dest="additions_on", metavar="NAMES",
+                   help=f"switch on the project's additions named (comma-separated: {names})")
+    g.add_argument("--without", dest="additions_off", metavar="NAMES",
+                   help="switch off the project's additions named")
+    g.add_argument("--candidates", metavar="READING",
+                   help="candidates per action of greedy, greedy-memory and cem-memory: capacity "
+                        "(B + ... + B^D, the default), branching (B) or a number")
 
 
 def agent_config_from_args(a: argparse.Namespace, variant: str | None = None) -> AgentConfig:
@@ -152,9 +160,23 @@ def agent_config_from_args(a: argparse.Namespace, variant: str | None = None) ->
                        ("stop_radius", "stop_radius_m")):
         if getattr(a, flag, None) is not None:
             top[name] = getattr(a, flag)
+    candidates = getattr(a, "candidates", None)
+    if candidates is not None:
+        top["candidates"] = int(candidates) if candidates.strip().isdigit() else candidates
     if variant is not None:
         top["variant"] = variant
+    cfg = with_additions(cfg, on=_names(getattr(a, "additions_on", None), "--with"),
+                         off=_names(getattr(a, "additions_off", None), "--without"))
     return dataclasses.replace(cfg, mcts=dataclasses.replace(cfg.mcts, **mcts),
                                sampler=dataclasses.replace(cfg.sampler, **sampler), **top)
+
+
+def _names(text: str | None, flag: str) -> list[str]:
+    names = [n.strip() for n in (text or "").split(",") if n.strip()]
+    unknown = [n for n in names if n not in ADDITIONS]
+    if unknown:
+        raise UsageError(f"{flag}: unknown addition {unknown[0]!r}; expected names from "
+                         f"{', '.join(ADDITIONS)}")
+    return names
 
 

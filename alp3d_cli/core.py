@@ -62,6 +62,12 @@ def _cmd_e3(a: argparse.Namespace) -> int:
     if unknown or not variants:
         raise UsageError(f"--variants: unknown {', '.join(map(repr, unknown)) or 'empty list'}; "
                          f"choose from {', '.join(VARIANTS)}")
+    if a.match_compute is not None:
+        if a.match_compute not in VARIANTS:
+            raise UsageError(f"--match-compute: unknown variant {a.match_compute!r}; choose "
+                             f"from {', '.join(VARIANTS)}")
+        if a.match_compute not in variants:
+            variants.insert(0, a.match_compute)
     seeds = int_list(a.seeds, "seeds")
     if a.episodes < 1:
         raise UsageError(f"--episodes must be a positive integer, got {a.episodes}")
@@ -85,7 +91,7 @@ def _cmd_e3(a: argparse.Namespace) -> int:
 
     try:
         doc = run_e3(configs, seeds=seeds, episodes=a.episodes, workers=a.workers,
-                     preset=a.preset, progress=progress)
+                     preset=a.preset, match_compute=a.match_compute, progress=progress)
     finally:
         bar.close()
     print(e3_table(doc))
@@ -163,6 +169,9 @@ def register(sub: Any) -> None:
     e.add_argument("--workers-max", type=count, help="allow more workers than CPUs")
     e.add_argument("--out", help="results JSON (E3.md's shape)")
     e.add_argument("--plot", help="per-step success figure (PNG)")
+    e.add_argument("--match-compute", metavar="VARIANT",
+                   help="run VARIANT first, then give greedy, greedy-memory and cem-memory as "
+                        "many candidates per action as VARIANT's mean world-model calls")
     e.add_argument("--quiet", action="store_true", help="no progress bar")
     add_agent_arguments(e)
     e.set_defaults(func=_cmd_e3)

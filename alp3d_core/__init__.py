@@ -28,7 +28,7 @@ from alp3d_core.e3 import (
 from alp3d_core.errors import Alp3dError, AssetError, ConfigError, ConformanceError
 from alp3d_core.events import BaseSink, Event, EventSink, ListSink, event_from_dict, stream_hash
 from alp3d_core.frames import Frame
-from alp3d_core.planning import Decision, MCTSPlanner, Rule, oracle_calls_per_action
+from alp3d_core.planning import Decision, MCTSPlanner, Rule
 from alp3d_core.robot import E3Scene, KinematicBridge, Simulator, build_scene
 from alp3d_core.scorers import (
     ExactScorer,
@@ -82,7 +82,6 @@ __all__ = [
     "check_scorer",
     "check_world_model",
     "event_from_dict",
-    "oracle_calls_per_action",
     "preset",
     "run_episode",
     "sample_targets",

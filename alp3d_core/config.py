@@ -17,9 +17,11 @@ from typing import Any, TypeVar
 from alp3d_core.errors import ConfigError, choices
 
 __all__ = [
+    "CANDIDATE_READINGS",
     "MAX_BRANCHING",
     "MAX_BUDGET_SIMS",
     "MAX_C",
+    "MAX_CANDIDATES",
     "MAX_DEPTH",
     "MAX_NODES",
     "SAMPLERS",
@@ -47,6 +49,8 @@ VARIANTS = ("greedy", "greedy-memory", "mcts-d1", "3d-alp", "cem-memory")
 SCORERS = ("exact", "hybrid", "semantic", "latent")
 WORLD_MODELS = ("geometric", "mujoco", "latent")
 SAMPLERS = ("joint", "directed")
+CANDIDATE_READINGS = ("capacity", "branching")
+MAX_CANDIDATES = 4096
 
 
 def _finite(owner: str, name: str, value: float, *, low: float | None = None,
@@ -244,6 +248,11 @@ class AgentConfig:
     # The agent ends a step early once its own goal estimate is this close to its TCP (FK of
     # the measured q); 0 disables early stopping (the paper's preset: always 10 actions).
     stop_radius_m: float = 0.01
+    # Candidates the one-shot baselines (greedy, greedy-memory, cem-memory) score per decision.
+    # The paper: greedy "samples the same number of actions per step" as 3D-ALP. "capacity"
+    # reads that as the actions a fresh D, B tree evaluates (B + ... + B^D: 20 at D=2, B=4);
+    # "branching" as the B of one node. An integer sets the count (matched compute).
+    candidates: str | int = "capacity"
     cem_iterations: int = 3  # cem-memory: refinement rounds per action
     cem_elite_frac: float = 0.25  # cem-memory: fraction of samples kept as elites
 
@@ -258,6 +267,11 @@ class AgentConfig:
         _positive_int(o, "actions_per_step", self.actions_per_step)
         _finite(o, "threshold_m", self.threshold_m, low=0.0, strict_low=True)
         _finite(o, "stop_radius_m", self.stop_radius_m, low=0.0)
+        c = self.candidates
+        if c not in CANDIDATE_READINGS and (not isinstance(c, int) or isinstance(c, bool)
+                                            or not 1 <= c <= MAX_CANDIDATES):
+            raise ConfigError(o, "candidates", c, f"{choices(CANDIDATE_READINGS)} or an "
+                              f"integer from 1 to {MAX_CANDIDATES}")
         _positive_int(o, "cem_iterations", self.cem_iterations)
         _finite(o, "cem_elite_frac", self.cem_elite_frac, low=0.0, high=1.0, strict_low=True)
         if self.scorer in ("hybrid", "semantic") and self.world_model != "mujoco":
@@ -266,6 +280,16 @@ class AgentConfig:
                               "term needs a rendered segmentation)")
         if self.scorer == "latent" and self.world_model != "latent":
             raise ConfigError(o, "scorer", self.scorer, "used with world_model='latent'")
+
+    @property
+    def candidates_per_decision(self) -> int:
+        """How many candidates a one-shot baseline scores per decision (see ``candidates``)."""
+        b, d = self.mcts.branching, self.mcts.depth
+        if self.candidates == "branching":
+            return b
+        if self.candidates == "capacity":
+            return sum(b**k for k in range(1, d + 1))
+        return int(self.candidates)
 
     @property
     def uses_memory(self) -> bool:

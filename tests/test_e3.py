@@ -11,7 +11,7 @@ import pytest
 from alp3d_cli.main import main
 from alp3d_core.config import AgentConfig, MCTSConfig
 from alp3d_core.e3.benchmark import run_e3, variant_configs
-from alp3d_core.e3.stats import mean_std, welch_p
+from alp3d_core.e3.stats import mean_std, welch, wilson_interval
 
 BASE = AgentConfig(mcts=MCTSConfig(budget_sims=16))
 
@@ -23,7 +23,7 @@ def _check_schema(doc: dict) -> None:
         assert key in doc
     for v in doc["variants"].values():
         for key in ("non_mem_sr", "mem_sr"):
-            assert set(v[key]) == {"mean", "std"}
+            assert {"mean", "std"} <= set(v[key])
         assert len(v["step_sr"]) == 5
         assert "delta_vs_greedy" in v and "p_value_vs_greedy" in v
         for ep in v["episodes"]:
@@ -59,11 +59,24 @@ def test_workers_equal_serial() -> None:
 
 def test_statistics_on_hand_computed_examples() -> None:
     assert mean_std([0.5, 0.7, 0.9]) == pytest.approx({"mean": 0.7, "std": math.sqrt(0.08 / 3)})
-    assert welch_p([1, 1, 1], [1, 1, 1]) == 1.0
-    assert welch_p([0, 0, 0], [1, 1, 1]) == 0.0
     # Welch by hand: means 2 and 5, variances 1 and 4 (n=3): t = -3 / sqrt(5/3) = -2.3238,
     # dof = (5/3)^2 / ((1/3)^2/2 + (4/3)^2/2) = 2.9412; two-sided p = 0.1046.
-    assert welch_p([1, 2, 3], [3, 5, 7]) == pytest.approx(0.1046, abs=5e-4)
+    assert welch([1, 2, 3], [3, 5, 7]).p == pytest.approx(0.1046, abs=5e-4)
+    # One constant sample is fine: means 1 and 2/3, standard error sqrt(0 + (1/3)/3) = 1/3,
+    # t = 1 with 2 degrees of freedom: p = 0.4226.
+    assert welch([1, 1, 1], [0, 1, 1]).p == pytest.approx(0.4226, abs=5e-4)
+    # Both constant: the statistic is 0/0; the p-value is not defined, never 0 or 1.
+    for a, b, word in (([1, 1, 1], [1, 1, 1], "equal"), ([0, 0, 0], [1, 1, 1], "different")):
+        test = welch(a, b)
+        assert test.p is None and "constant" in test.reason and word in test.reason
+        assert test.text().startswith("n/a (")
+    assert welch([1], [0, 1]).p is None
+    # Wilson's 95% interval by hand (z = 1.95996): 0 of 10 gives [0, z^2 / (10 + z^2)] =
+    # [0, 0.2775]; 5 of 10 gives 0.5 -+ 0.2634.
+    lo, hi = wilson_interval(0, 10)
+    assert lo == pytest.approx(0.0, abs=1e-9) and hi == pytest.approx(0.2775, abs=5e-4)
+    assert wilson_interval(5, 10) == pytest.approx((0.2366, 0.7634), abs=5e-4)
+    assert wilson_interval(0, 0) is None
 
 
 @pytest.mark.parametrize(("args", "needle"), [

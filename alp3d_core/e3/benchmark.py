@@ -19,13 +19,17 @@ import numpy as np
 
 from alp3d_core.config import AgentConfig, SceneConfig, config_from_dict, config_to_dict
 from alp3d_core.e3.episode import EpisodeResult, StepResult, run_episode
+from alp3d_core.e3.presets import additions_of
 from alp3d_core.e3.protocol import EXTRA_THRESHOLDS, PAPER_TABLE1
-from alp3d_core.e3.stats import mean_std, welch_p
+from alp3d_core.e3.stats import mean_std, welch, wilson_interval
+from alp3d_core.errors import ConfigError, choices
 from alp3d_core.processes import die_with_parent, ignore_interrupts
 
-__all__ = ["DEFAULT_VARIANTS", "run_e3", "run_episodes", "summarise", "variant_configs"]
+__all__ = ["BASELINES", "DEFAULT_VARIANTS", "run_e3", "run_episodes", "summarise",
+           "variant_configs"]
 
 DEFAULT_VARIANTS = ("greedy", "greedy-memory", "mcts-d1", "3d-alp")
+BASELINES = ("greedy", "greedy-memory", "cem-memory")  # one-shot: they score candidates
 Progress = Callable[[str, int, int], None]
 
 
@@ -97,11 +101,68 @@ def _success_at(step: StepResult, threshold: float) -> bool:
     return step.success_at(threshold)
 
 
+# Per-episode samples the comparisons test: the mean success over these steps (1-based).
+_SAMPLES = {"non_mem": (1, 2, 3), "mem": (4, 5), "step5": (5,), "overall": (1, 2, 3, 4, 5)}
+
+
+def _rate(values: list[float], trials: list[int]) -> dict[str, Any]:
+    """Mean ± population std over seeds, and the 95% Wilson interval over the pooled trials."""
+    out: dict[str, Any] = mean_std(values)
+    ci = wilson_interval(sum(trials[:1]), trials[1]) if len(trials) == 2 else None
+    out["ci95"] = None if ci is None else [round(ci[0], 4), round(ci[1], 4)]
+    return out
+
+
+def _pooled(res: list[EpisodeResult], steps: tuple[int, ...]) -> list[int]:
+    hits = [st.success for r in res for st in r.steps if st.step in steps]
+    return [int(sum(hits)), len(hits)]
+
+
+def _compute(res: list[EpisodeResult], cfg: AgentConfig | None) -> dict[str, Any]:
+    """World-model calls per decision and per move, and the candidates a baseline scored."""
+    steps = [st for r in res for st in r.steps]
+    calls = sum(st.wm_calls for st in steps)
+    decisions = sum(st.decisions for st in steps)
+    moves = sum(st.moves for st in steps)
+    out: dict[str, Any] = {
+        "wm_calls": calls, "decisions": decisions, "moves": moves,
+        "wm_calls_per_decision": calls / decisions if decisions else None,
+        "wm_calls_per_move": calls / moves if moves else None}
+    if cfg is not None and cfg.variant in BASELINES:
+        out["candidates_per_decision"] = cfg.candidates_per_decision
+    return out
+
+
+def _perception(res: list[EpisodeResult]) -> dict[str, Any]:
+    """How often the agent knew its goal while the goal was visible (steps 1-3)."""
+    steps = [st for r in res for st in r.steps if not st.memory_required]
+    decisions = sum(st.decisions for st in steps)
+    unknown = sum(st.goal_unknown for st in steps)
+    return {"visible_step_decisions": decisions, "goal_unknown": unknown,
+            "goal_known_rate": (decisions - unknown) / decisions if decisions else None}
+
+
+def _episode_means(res: list[EpisodeResult], steps: tuple[int, ...]) -> list[float]:
+    return [float(np.mean([st.success for st in r.steps if st.step in steps])) for r in res]
+
+
+def _compare(a: list[EpisodeResult], b: list[EpisodeResult]) -> dict[str, dict[str, Any]]:
+    """Mean difference and Welch's test of per-episode success, ``a`` against ``b``."""
+    out = {}
+    for name, steps in _SAMPLES.items():
+        x, y = _episode_means(a, steps), _episode_means(b, steps)
+        test = welch(x, y)
+        out[name] = {"delta": float(np.mean(x) - np.mean(y)) if x and y else None,
+                     "p_value": test.p, "p_value_note": test.reason}
+    return out
+
+
 def summarise(results: dict[str, list[EpisodeResult]], seeds: Sequence[int],
-              threshold_m: float) -> dict[str, dict[str, Any]]:
-    """Per-variant statistics in the results-file shape (E3.md), plus extra thresholds."""
+              threshold_m: float,
+              configs: dict[str, AgentConfig] | None = None) -> dict[str, dict[str, Any]]:
+    """Per-variant statistics in the results-file shape (E3.md), plus extra thresholds,
+    intervals, compute and perception accounting, and every pairwise comparison."""
     summary: dict[str, dict[str, Any]] = {}
-    mem_per_episode: dict[str, list[float]] = {}
     for variant, res in results.items():
         non_mem, mem, steps = _per_seed(res, seeds, lambda st: st.success)
         step_sr = np.mean(steps, axis=0).tolist() if steps else []
@@ -110,40 +171,74 @@ def summarise(results: dict[str, list[EpisodeResult]], seeds: Sequence[int],
             nm, m, st = _per_seed(res, seeds, functools.partial(_success_at, threshold=thr))
             extra[f"{thr:g}"] = {"non_mem_sr": mean_std(nm), "mem_sr": mean_std(m),
                                  "step_sr": np.mean(st, axis=0).tolist() if st else []}
-        mem_per_episode[variant] = [float(np.mean([s.success for s in r.steps[3:]])) for r in res]
         summary[variant] = {
-            "non_mem_sr": mean_std(non_mem), "mem_sr": mean_std(mem),
+            "non_mem_sr": _rate(non_mem, _pooled(res, _SAMPLES["non_mem"])),
+            "mem_sr": _rate(mem, _pooled(res, _SAMPLES["mem"])),
             "step_sr": step_sr, "per_seed": {"non_mem_sr": non_mem, "mem_sr": mem},
             "success_at": extra,
             "mean_actions_per_step": float(np.mean([s.actions for r in res for s in r.steps])),
+            "compute": _compute(res, (configs or {}).get(variant)),
+            "perception": _perception(res),
+            "vs": {o: _compare(res, results[o]) for o in results if o != variant},
             "episodes": [r.to_dict() for r in res],
         }
-    greedy = summary.get("greedy")
     for variant, s in summary.items():
-        if greedy is None:
-            s["delta_vs_greedy"] = None
-            s["p_value_vs_greedy"] = None
+        vs_greedy = s["vs"].get("greedy")
+        if vs_greedy is None:  # greedy itself, or a run without greedy
+            s["delta_vs_greedy"] = 0.0 if variant == "greedy" else None
+            s["p_value_vs_greedy"] = s["p_value_note"] = None
         else:
-            s["delta_vs_greedy"] = s["mem_sr"]["mean"] - greedy["mem_sr"]["mean"]
-            s["p_value_vs_greedy"] = (None if variant == "greedy" else welch_p(
-                mem_per_episode[variant], mem_per_episode["greedy"]))
+            s["delta_vs_greedy"] = s["mem_sr"]["mean"] - summary["greedy"]["mem_sr"]["mean"]
+            s["p_value_vs_greedy"] = vs_greedy["mem"]["p_value"]
+            s["p_value_note"] = vs_greedy["mem"]["p_value_note"]
     return summary
+
+
+def _matched(configs: dict[str, AgentConfig], calls: float) -> dict[str, AgentConfig]:
+    """The baselines given ``calls`` candidates per decision (rounded, at least 1)."""
+    n = max(1, round(calls))
+    return {v: dataclasses.replace(c, candidates=n) if v in BASELINES else c
+            for v, c in configs.items()}
 
 
 def run_e3(configs: dict[str, AgentConfig], *, seeds: Sequence[int], episodes: int,
            scene_config: SceneConfig | None = None, workers: int = 1, preset: str = "alp3d",
+           match_compute: str | None = None,
            progress: Progress | None = None) -> dict[str, Any]:
-    """Run E3 and return the results document (E3.md's shape)."""
+    """Run E3 and return the results document (E3.md's shape).
+
+    With ``match_compute=V`` (a variant in ``configs``), V runs first, and greedy,
+    greedy-memory and cem-memory then score as many candidates per decision as V made
+    world-model calls per decision, on average over the run.
+    """
     scene_config = scene_config or SceneConfig()
     thresholds = {cfg.threshold_m for cfg in configs.values()}
     if len(thresholds) != 1:
         raise ValueError("all variants of one run must share the success threshold")
     threshold = thresholds.pop()
+    if match_compute is not None and match_compute not in configs:
+        raise ConfigError("run", "match_compute", match_compute, choices(configs))
+    total = len(configs) * len(seeds) * episodes
     t0 = time.perf_counter()
-    results = run_episodes(configs, seeds, episodes, scene_config=scene_config, workers=workers,
-                           progress=progress)
+    results: dict[str, list[EpisodeResult]] = {}
+    matched = None
+    if match_compute is not None:
+        first = {match_compute: configs[match_compute]}
+        results.update(run_episodes(first, seeds, episodes, scene_config=scene_config,
+                                    workers=workers, progress=progress and _offset(progress, 0,
+                                                                                   total)))
+        calls = _compute(results[match_compute], None)["wm_calls_per_decision"] or 1.0
+        configs = _matched(configs, calls)
+        matched = {"variant": match_compute, "wm_calls_per_decision": calls,
+                   "candidates": max(1, round(calls))}
+    rest = {v: c for v, c in configs.items() if v not in results}
+    done = total - len(rest) * len(seeds) * episodes
+    results.update(run_episodes(rest, seeds, episodes, scene_config=scene_config,
+                                workers=workers, progress=progress and _offset(progress, done,
+                                                                               total)))
+    results = {v: results[v] for v in configs}
     wall = time.perf_counter() - t0
-    variants = summarise(results, seeds, threshold)
+    variants = summarise(results, seeds, threshold, configs)
     failures = [
         {"variant": v, "seed": r.seed, "episode": r.episode, "step": st.step,
          "final_distance_m": st.final_distance_m, "memory_required": st.memory_required}
@@ -152,7 +247,8 @@ def run_e3(configs: dict[str, AgentConfig], *, seeds: Sequence[int], episodes: i
         "protocol": "E3",
         "config": {"preset": preset, "scene": config_to_dict(scene_config),
                    "variants": {v: config_to_dict(c) for v, c in configs.items()},
-                   "workers": workers},
+                   "additions": {v: additions_of(c) for v, c in configs.items()},
+                   "match_compute": matched, "workers": workers},
         "threshold_m": threshold,
         "seeds": [int(s) for s in seeds],
         "episodes_per_seed": episodes,
@@ -161,6 +257,10 @@ def run_e3(configs: dict[str, AgentConfig], *, seeds: Sequence[int], episodes: i
         "paper_table1": PAPER_TABLE1,
         "wall_time_s": wall,
     }
+
+
+def _offset(progress: Progress, done: int, total: int) -> Progress:
+    return lambda variant, k, n: progress(variant, done + k, total)
 
 
 def variant_configs(base: AgentConfig, variants: Sequence[str]) -> dict[str, AgentConfig]:

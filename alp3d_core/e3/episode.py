@@ -34,7 +34,7 @@ from alp3d_core.events import (
     StepStarted,
 )
 from alp3d_core.perception import AnchorMemory, Percept, StepAnchor, perceive
-from alp3d_core.planning.selection import Decision
+from alp3d_core.planning.selection import Decision, is_zero_action
 from alp3d_core.planning.tree import TreeSnapshot
 from alp3d_core.robot import CAMERAS, LABELS, E3Scene, KinematicBridge, Simulator, build_scene
 from alp3d_core.scorers import Goal
@@ -56,6 +56,11 @@ class StepResult:
     actions: int
     memory_required: bool
     goal_known: bool
+    # Compute and perception accounting (0 in results files written before they existed).
+    decisions: int = 0  # planning decisions (one per physical action sent, holds included)
+    moves: int = 0  # decisions that moved the arm (a non-zero action)
+    goal_unknown: int = 0  # decisions taken with no estimate of the goal
+    wm_calls: int = 0  # frames asked of the world model during the step
 
     def success_at(self, threshold_m: float) -> bool:
         """Success at another radius."""
@@ -212,10 +217,12 @@ class EpisodeRunner:
                              goal_true=goal_true.copy()))
         dist = float(np.linalg.norm(self.sim.tcp() - goal_true))
         min_dist = dist
-        actions = 0
+        actions = moves = unknown = 0
+        calls0 = self.agent.world_model_calls
         goal: Goal | None = None
         while actions < self.config.actions_per_step:
             goal = self._observe(label)
+            unknown += goal is None
             if goal is not None and self.config.stop_radius_m > 0:
                 own_tcp = self.bridge.tcp(self.sim.q)
                 if np.linalg.norm(own_tcp - goal.position) <= self.config.stop_radius_m:
@@ -235,12 +242,15 @@ class EpisodeRunner:
             yield "cycle"
             self._execute(decision, c2w_before)
             actions += 1
+            moves += not is_zero_action(decision.action, self.config.mcts.zero_action_eps)
             dist = float(np.linalg.norm(self.sim.tcp() - goal_true))
             min_dist = min(min_dist, dist)
             yield "action"
         result = StepResult(step=step, success=dist <= self.config.threshold_m,
                             final_distance_m=dist, min_distance_m=min_dist, actions=actions,
-                            memory_required=memory_required, goal_known=goal is not None)
+                            memory_required=memory_required, goal_known=goal is not None,
+                            decisions=actions, moves=moves, goal_unknown=unknown,
+                            wm_calls=self.agent.world_model_calls - calls0)
         if self.memory is not None:
             c2w, tcp = self.bridge.c2w_tcp(self.sim.q)
             believed = goal.position if goal is not None else np.full(3, np.nan)

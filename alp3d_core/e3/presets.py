@@ -1,31 +1,92 @@
-"""Named planner settings: the paper's E3 configuration and the project's defaults.
+"""Named planner settings: the paper's E3 configuration, the project's additions to it, and the
+project's defaults (the paper plus every addition).
 
-``paper`` is 3D-ALP as §4.1 describes it: D=2, B=4, c=0.02, F1-F4 on, the paper's Gaussian
-joint-delta sampler (with its "stay still" candidate), S_exact on the geometric oracle, and
-always 10 physical actions per step (no early stop).
+``paper`` is 3D-ALP as §3 and §4.1 describe it and nothing more: D=2, B=4, c=0.02, F1-F4 as
+written (F1 always executes the best moving child), the Gaussian joint-delta sampler with its
+"stay still" candidate, S_exact on the geometric oracle, 10 physical actions per step, and a
+greedy baseline that scores as many candidates per action as the tree's capacity (20).
 
-``alp3d`` (the default) keeps the planner (D=2, B=4, c=0.02, F1-F4, persistent tree, S_exact)
-and changes what E3.md identified as the bound on success: candidates come from the
-``directed`` sampler (damped-least-squares steps toward the believed goal at full and half
-scale, plus a Gaussian variation), and a step ends once the agent's own TCP (FK of the measured
-q) is within 1 cm of its goal estimate, so it does not wander off a reached goal.
+Each addition is a named switch (:data:`ADDITIONS`), off in ``paper`` and on in ``alp3d``:
+
+* ``hold``: with F1, hold still for an action when no moving child beats the current state,
+  instead of being forced off a reached goal;
+* ``anchor-return``: agents with memory also get candidates that return to the
+  configurations of remembered step anchors;
+* ``directed``: the directed sampler (damped-least-squares steps toward the believed goal at
+  full and half scale, then Gaussian variations) instead of blind Gaussian deltas;
+* ``early-stop``: a step ends once the agent's own TCP (FK of the measured q) is within 1 cm
+  of its goal estimate.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 
-from alp3d_core.config import AgentConfig, MCTSConfig, SamplerConfig
+from alp3d_core.config import AgentConfig
 from alp3d_core.errors import ConfigError, choices
 
-__all__ = ["PRESETS", "preset"]
+__all__ = ["ADDITIONS", "PRESETS", "Addition", "additions_of", "preset", "with_additions"]
+
+
+@dataclass(frozen=True, slots=True)
+class Addition:
+    """One of the project's additions to the paper: what it changes, and how to switch it."""
+
+    name: str
+    what: str
+    switch: Callable[[AgentConfig, bool], AgentConfig]
+    is_on: Callable[[AgentConfig], bool]
+
+
+def _mcts(cfg: AgentConfig, **kw: object) -> AgentConfig:
+    return dataclasses.replace(cfg, mcts=dataclasses.replace(cfg.mcts, **kw))
+
+
+def _sampler(cfg: AgentConfig, **kw: object) -> AgentConfig:
+    return dataclasses.replace(cfg, sampler=dataclasses.replace(cfg.sampler, **kw))
+
+
+_DEFAULTS = AgentConfig()
+
+# In ladder order: each row of the additions ladder adds the next one.
+ADDITIONS: dict[str, Addition] = {a.name: a for a in (
+    Addition("hold", "F1 holds still when no moving child beats the current state",
+             lambda c, on: _mcts(c, hold_when_no_gain=on),
+             lambda c: c.mcts.hold_when_no_gain),
+    Addition("anchor-return", "memory agents also get candidates returning to step anchors",
+             lambda c, on: _sampler(c, anchor_candidates=on),
+             lambda c: c.sampler.anchor_candidates),
+    Addition("directed", "damped-least-squares steps toward the goal instead of Gaussian deltas",
+             lambda c, on: _sampler(c, kind="directed" if on else "joint"),
+             lambda c: c.sampler.kind == "directed"),
+    Addition("early-stop", "a step ends when the agent's own TCP is within 1 cm of its goal",
+             lambda c, on: dataclasses.replace(
+                 c, stop_radius_m=_DEFAULTS.stop_radius_m if on else 0.0),
+             lambda c: c.stop_radius_m > 0),
+)}
+
+
+def with_additions(cfg: AgentConfig, on: Iterable[str] = (),
+                   off: Iterable[str] = ()) -> AgentConfig:
+    """``cfg`` with the named additions switched on, then the others named switched off."""
+    for names, state in ((on, True), (off, False)):
+        for name in names:
+            if name not in ADDITIONS:
+                raise ConfigError("additions", "name", name, choices(ADDITIONS))
+            cfg = ADDITIONS[name].switch(cfg, state)
+    return cfg
+
+
+def additions_of(cfg: AgentConfig) -> dict[str, bool]:
+    """Which of the project's additions ``cfg`` has on, by name."""
+    return {name: a.is_on(cfg) for name, a in ADDITIONS.items()}
+
 
 PRESETS: dict[str, AgentConfig] = {
-    "alp3d": AgentConfig(),
-    "paper": AgentConfig(
-        mcts=MCTSConfig(depth=2, branching=4, c=0.02),
-        sampler=SamplerConfig(kind="joint", sigma_rad=0.1, include_zero_action=True),
-        world_model="geometric", scorer="exact", actions_per_step=10, stop_radius_m=0.0),
+    "alp3d": _DEFAULTS,
+    "paper": with_additions(_DEFAULTS, off=ADDITIONS),
 }
 
 

@@ -10,10 +10,26 @@ from alp3d_core.e3.protocol import PAPER_TABLE1
 __all__ = ["e3_table"]
 
 
-def _ms(d: dict[str, float] | None) -> str:
+def _ms(d: dict[str, Any] | None) -> str:
     if not d or d.get("mean") is None or math.isnan(d["mean"]):
         return "—"
-    return f"{d['mean']:.3f} ± {d['std']:.3f}"
+    ci = d.get("ci95")
+    tail = f" [{ci[0]:.2f}, {ci[1]:.2f}]" if ci else ""
+    return f"{d['mean']:.3f} ± {d['std']:.3f}{tail}"
+
+
+def _p(s: dict[str, Any]) -> str:
+    p, note = s.get("p_value_vs_greedy"), s.get("p_value_note")
+    if p is not None and not (isinstance(p, float) and math.isnan(p)):
+        return f"{p:.2g}"
+    return f"n/a ({note})" if note else "—"
+
+
+def _distance(ours: dict[str, Any], paper: tuple[float, float]) -> str:
+    """Ours minus the paper's mean, and whether it is within max(2 sigma_paper, 0.10)."""
+    d = ours["mean"] - paper[0]
+    ok = abs(d) <= max(2 * paper[1], 0.10)
+    return f"{d:+.3f} ({'within' if ok else 'outside'})"
 
 
 def _fmt(x: float | None, sign: bool = False) -> str:
@@ -24,11 +40,16 @@ def _fmt(x: float | None, sign: bool = False) -> str:
 
 def e3_table(doc: dict[str, Any]) -> str:
     """Markdown tables: ours beside the paper's Table 1, per-step SR, thresholds, p-values."""
+    matched = doc["config"].get("match_compute")
     lines = [f"E3, {len(doc['seeds'])} seeds x {doc['episodes_per_seed']} episodes, success at "
-             f"{doc['threshold_m'] * 100:g} cm, mean ± std over seeds (population std); "
-             f"preset `{doc['config'].get('preset')}`", "",
+             f"{doc['threshold_m'] * 100:g} cm, mean ± std over seeds (population std) "
+             f"[95% Wilson interval over all step attempts]; preset "
+             f"`{doc['config'].get('preset')}`" + (
+                 f"; baselines matched to {matched['variant']}: {matched['candidates']} "
+                 f"candidates per action" if matched else ""), "",
              "| variant | Non-Mem SR | Memory SR | Δ | Step 5 | paper Non-Mem | paper Memory "
-             "| paper Δ | paper Step 5 |", "|---|---|---|---|---|---|---|---|---|"]
+             "| paper Δ | paper Step 5 | vs paper: Non-Mem, Memory |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for v, s in doc["variants"].items():
         p = PAPER_TABLE1.get(v)
         step5 = s["step_sr"][4] if len(s["step_sr"]) == 5 else None
@@ -36,14 +57,16 @@ def e3_table(doc: dict[str, Any]) -> str:
         if p:
             pcols = (f"{p['non_mem'][0]:.3f} ± {p['non_mem'][1]:.3f} | "
                      f"{p['mem'][0]:.3f} ± {p['mem'][1]:.3f} | {_fmt(p['delta'], True)} | "
-                     f"{p['step5']:.3f}")
+                     f"{p['step5']:.3f} | {_distance(s['non_mem_sr'], p['non_mem'])}, "
+                     f"{_distance(s['mem_sr'], p['mem'])}")
         else:
-            pcols = "— | — | — | —"
+            pcols = "— | — | — | — | —"
         lines.append(f"| {v} | {_ms(s['non_mem_sr'])} | {_ms(s['mem_sr'])} | "
                      f"{_fmt(delta, True)} | {_fmt(step5)} | {pcols} |")
     lines += ["", "| variant | step 1 | step 2 | step 3 | step 4 | step 5 | SR@5cm "
-              "(non-mem / mem) | SR@2.5cm | SR@2cm | p (Welch, mem vs greedy) | actions/step |",
-              "|---|---|---|---|---|---|---|---|---|---|---|"]
+              "(non-mem / mem) | SR@2.5cm | SR@2cm | p (Welch, mem vs greedy) | actions/step "
+              "| WM calls/decision | goal known, steps 1-3 |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for v, s in doc["variants"].items():
         steps = " | ".join(_fmt(x) for x in s["step_sr"])
         at = s.get("success_at", {})
@@ -52,10 +75,11 @@ def e3_table(doc: dict[str, Any]) -> str:
             a = at.get(thr)
             cells.append("—" if a is None else
                          f"{a['non_mem_sr']['mean']:.3f} / {a['mem_sr']['mean']:.3f}")
-        p = s.get("p_value_vs_greedy")
-        pv = "—" if p is None or (isinstance(p, float) and math.isnan(p)) else f"{p:.2g}"
-        lines.append(f"| {v} | {steps} | {' | '.join(cells)} | {pv} | "
-                     f"{s.get('mean_actions_per_step', float('nan')):.1f} |")
+        calls = (s.get("compute") or {}).get("wm_calls_per_decision")
+        known = (s.get("perception") or {}).get("goal_known_rate")
+        lines.append(f"| {v} | {steps} | {' | '.join(cells)} | {_p(s)} | "
+                     f"{s.get('mean_actions_per_step', float('nan')):.1f} | {_fmt(calls)} | "
+                     f"{_fmt(known)} |")
     lines.append("")
     lines.append(f"{len(doc['failures'])} failed steps; wall time {doc['wall_time_s']:.1f} s")
     return "\n".join(lines)

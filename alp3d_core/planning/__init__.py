@@ -7,7 +7,6 @@ from alp3d_core.planning.agents import (
     CEMAgent,
     GreedyAgent,
     MCTSAgent,
-    oracle_calls_per_action,
 )
 from alp3d_core.planning.mcts import MCTSPlanner
 from alp3d_core.planning.replay import TreeRebuilder, split_backups
@@ -25,4 +24,4 @@ from alp3d_core.planning.tree import NO_PARENT, Tree, TreeSnapshot
 __all__ = ["NO_PARENT", "RULE_TEXT", "Agent", "CEMAgent", "CandidateSampler", "Decision",
            "GreedyAgent", "MCTSAgent", "MCTSPlanner", "Rule", "Tree", "TreeRebuilder",
            "TreeSnapshot", "exploration", "is_zero_action", "make_sampler",
-           "oracle_calls_per_action", "rule_text", "split_backups"]
+           "rule_text", "split_backups"]

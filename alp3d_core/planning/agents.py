@@ -24,9 +24,14 @@ from alp3d_core.planning.selection import Decision, Rule, is_zero_action
 from alp3d_core.planning.tree import TreeSnapshot
 from alp3d_core.robot.bridge import KinematicBridge
 from alp3d_core.scorers import Goal, Scorer, batch_scorer
-from alp3d_core.world_models.base import WorldModel, batch_renderer, wants_real_rgb
+from alp3d_core.world_models.base import (
+    CountingRenderer,
+    WorldModel,
+    batch_renderer,
+    wants_real_rgb,
+)
 
-__all__ = ["Agent", "CEMAgent", "GreedyAgent", "MCTSAgent", "oracle_calls_per_action"]
+__all__ = ["Agent", "CEMAgent", "GreedyAgent", "MCTSAgent"]
 
 F64 = NDArray[np.float64]
 
@@ -69,11 +74,10 @@ class Agent(Protocol):
         """Simulations run in this episode (0 for agents that run none)."""
         ...
 
-
-def oracle_calls_per_action(config: AgentConfig) -> int:
-    """World-model calls a fresh D, B tree makes: B + B^2 + ... + B^D (paper: 20 for D=2, B=4)."""
-    b, d = config.mcts.branching, config.mcts.depth
-    return sum(b**k for k in range(1, d + 1))
+    @property
+    def world_model_calls(self) -> int:
+        """Frames asked of the world model in this episode (its compute)."""
+        ...
 
 
 class _Base:
@@ -85,7 +89,7 @@ class _Base:
         self.sampler = sampler
         self.world_model = world_model
         self.scorer = scorer
-        self._render = batch_renderer(world_model)
+        self._render = CountingRenderer(batch_renderer(world_model))
         self._score = batch_scorer(scorer)
         self.rng = rng
         self.emitter = emitter if emitter is not None and emitter.active else None
@@ -105,6 +109,10 @@ class _Base:
     @property
     def simulations(self) -> int:
         return 0
+
+    @property
+    def world_model_calls(self) -> int:
+        return self._render.calls
 
     def reset(self, q0: F64) -> None:
         self.q = np.asarray(q0, dtype=np.float64).copy()
@@ -154,7 +162,8 @@ class _Base:
 
 
 class GreedyAgent(_Base):
-    """The paper's reactive baseline: best immediate S_exact among the B candidates.
+    """The paper's reactive baseline: best immediate S_exact among its candidates, as many as
+    ``config.candidates_per_decision`` (the paper: "the same number of actions per step").
 
     Without a goal estimate it has no signal and picks one candidate uniformly at random.
     ``greedy`` gets goals from the current frames only, ``greedy-memory`` from the anchor
@@ -163,7 +172,7 @@ class GreedyAgent(_Base):
 
     def decide(self, goal: Goal | None) -> Decision:
         self.cycle += 1
-        b = self.config.mcts.branching
+        b = self.config.candidates_per_decision
         if goal is None:
             return self._random_move(b)
         actions = self.sampler.sample(self.q, goal.position, self.rng, b)
@@ -174,8 +183,8 @@ class GreedyAgent(_Base):
 
 
 class CEMAgent(_Base):
-    """Cross-entropy method over one action, with the anchor memory and the same number of
-    world-model calls per action as a fresh D, B tree (:func:`oracle_calls_per_action`).
+    """Cross-entropy method over one action, with the anchor memory and as many world-model
+    calls per action as greedy's candidates (``config.candidates_per_decision``).
 
     Round 1 draws its population from the shared sampler (so it sees the same kinds of
     candidates as the tree); later rounds draw from a Gaussian refitted to the elites. The
@@ -184,7 +193,7 @@ class CEMAgent(_Base):
 
     def decide(self, goal: Goal | None) -> Decision:
         self.cycle += 1
-        calls = oracle_calls_per_action(self.config)
+        calls = self.config.candidates_per_decision
         rounds = self.config.cem_iterations
         pop = max(2, math.ceil(calls / rounds))
         if goal is None:
@@ -214,7 +223,7 @@ class MCTSAgent(_Base):
         super().__init__(config, **kwargs)  # type: ignore[arg-type]
         self.planner = MCTSPlanner(config.mcts, bridge=self.bridge, sampler=self.sampler,
                                    world_model=self.world_model, scorer=self.scorer, rng=self.rng,
-                                   emitter=self.emitter)
+                                   emitter=self.emitter, render=self._render)
         # A world model that re-anchors on every real frame (the latent one) predicts anew
         # after each action: the kept nodes' scores must be recomputed every cycle.
         self._restless = wants_real_rgb(self.world_model)

@@ -53,7 +53,7 @@ from alp3d_core.planning.selection import (
 from alp3d_core.planning.tree import NO_PARENT, Tree, TreeSnapshot
 from alp3d_core.robot.bridge import KinematicBridge
 from alp3d_core.scorers import Goal, Scorer, batch_scorer
-from alp3d_core.world_models.base import WorldModel, batch_renderer
+from alp3d_core.world_models.base import RenderBatch, WorldModel, batch_renderer
 
 __all__ = ["MCTSPlanner"]
 
@@ -97,10 +97,10 @@ class MCTSPlanner:
 
     def __init__(self, config: MCTSConfig, *, bridge: KinematicBridge, sampler: CandidateSampler,
                  world_model: WorldModel, scorer: Scorer, rng: np.random.Generator,
-                 emitter: Emitter | None = None) -> None:
+                 emitter: Emitter | None = None, render: RenderBatch | None = None) -> None:
         self.config, self.bridge, self.sampler = config, bridge, sampler
         self.world_model, self.scorer = world_model, scorer
-        self._render = batch_renderer(world_model)
+        self._render = render or batch_renderer(world_model)  # an agent's counting renderer
         self._score = batch_scorer(scorer)
         self.rng = rng
         self.emitter = emitter if emitter is not None and emitter.active else None

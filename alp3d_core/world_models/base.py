@@ -28,6 +28,7 @@ __all__ = [
     "BatchRendering",
     "Belief",
     "Closable",
+    "CountingRenderer",
     "Observing",
     "WorldModel",
     "batch_renderer",
@@ -91,6 +92,19 @@ def batch_renderer(world_model: WorldModel) -> RenderBatch:
         return [world_model.render(c) for c in c2ws]
 
     return one_by_one
+
+
+class CountingRenderer:
+    """A batch renderer that counts the frames it was asked for: the world-model calls an
+    agent makes, which is how E3 compares planners at matched compute."""
+
+    def __init__(self, render: RenderBatch) -> None:
+        self._render = render
+        self.calls = 0
+
+    def __call__(self, c2ws: NDArray[np.float64]) -> list[Frame]:
+        self.calls += len(c2ws)
+        return self._render(c2ws)
 
 
 def render_batch(world_model: WorldModel, c2ws: NDArray[np.float64]) -> list[Frame]:
