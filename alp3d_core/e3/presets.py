@@ -23,6 +23,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from typing import Any
 
 from alp3d_core.config import AgentConfig
 from alp3d_core.errors import ConfigError, choices
@@ -40,11 +41,11 @@ class Addition:
     is_on: Callable[[AgentConfig], bool]
 
 
-def _mcts(cfg: AgentConfig, **kw: object) -> AgentConfig:
+def _mcts(cfg: AgentConfig, **kw: Any) -> AgentConfig:
     return dataclasses.replace(cfg, mcts=dataclasses.replace(cfg.mcts, **kw))
 
 
-def _sampler(cfg: AgentConfig, **kw: object) -> AgentConfig:
+def _sampler(cfg: AgentConfig, **kw: Any) -> AgentConfig:
     return dataclasses.replace(cfg, sampler=dataclasses.replace(cfg.sampler, **kw))
 
 
