@@ -98,6 +98,15 @@ class SceneConfig:
     workspace_pos: Vec3 = (1.35, 0.0, 1.05)
     workspace_lookat: Vec3 = (0.45, 0.0, 0.25)
     workspace_fovy_deg: float = 50.0
+    # Side cameras, fixed, for perception only: left (+y), right (-y) and low in front of the
+    # box. The arm often hides a target from the front camera (28% of greedy's decisions at
+    # steps 1-3) and the paper has every target visible at steps 1-3; with these, a target the
+    # arm hides from one camera shows in another. (name, position, look-at); fovy and frame
+    # size as the workspace camera's.
+    side_cameras: tuple[tuple[str, Vec3, Vec3], ...] = (
+        ("left", (0.475, 1.21, 1.0), (0.475, 0.0, 0.3)),
+        ("right", (0.475, -1.21, 1.0), (0.475, 0.0, 0.3)),
+        ("low", (1.3, 0.0, 0.12), (0.475, 0.0, 0.3)))
     # Targets (E3.md): spheres of this radius, sampled uniformly in this box (base frame).
     target_radius_m: float = 0.02
     target_box_min: Vec3 = (0.30, -0.35, 0.10)
@@ -106,8 +115,10 @@ class SceneConfig:
     min_home_distance_m: float = 0.10
     reach_tolerance_m: float = 0.001
     max_sampling_tries: int = 2000
-    # Perception: a target counts as observed with at least this many segmented pixels.
+    # Perception: a target counts as observed with at least this many segmented pixels over
+    # the current frames together, counting the frames that show at least min_frame_pixels.
     min_visible_pixels: int = 20
+    min_frame_pixels: int = 3
     # Frame sizes (height, width): real frames for perception and display, planning frames for
     # the MuJoCo world model (small frames are far cheaper on a CPU renderer).
     real_hw: tuple[int, int] = (240, 320)  # workspace camera
@@ -134,6 +145,7 @@ class SceneConfig:
             raise ConfigError(o, "wrist_quat_in_hand", self.wrist_quat_in_hand,
                               "a unit quaternion (w, x, y, z)")
         _vec(o, "workspace_pos", self.workspace_pos, 3)
+        self._check_side_cameras()
         _vec(o, "workspace_lookat", self.workspace_lookat, 3)
         _finite(o, "tcp_offset_m", self.tcp_offset_m, low=0.0)
         _finite(o, "target_radius_m", self.target_radius_m, low=0.0, strict_low=True)
@@ -148,6 +160,7 @@ class SceneConfig:
         _finite(o, "reach_tolerance_m", self.reach_tolerance_m, low=0.0, strict_low=True)
         _positive_int(o, "max_sampling_tries", self.max_sampling_tries)
         _positive_int(o, "min_visible_pixels", self.min_visible_pixels)
+        _positive_int(o, "min_frame_pixels", self.min_frame_pixels)
         for name in ("real_hw", "wrist_hw", "planning_hw"):
             hw = getattr(self, name)
             if len(hw) != 2 or not all(isinstance(v, int) and 8 <= v <= 4096 for v in hw):
@@ -158,6 +171,29 @@ class SceneConfig:
         _finite(o, "settle_qvel", self.settle_qvel, low=0.0, strict_low=True)
         _positive_int(o, "settle_min_steps", self.settle_min_steps)
         _positive_int(o, "settle_max_steps", self.settle_max_steps, low=self.settle_min_steps)
+
+
+    def _check_side_cameras(self) -> None:
+        accepted = "(name, (x, y, z) position, (x, y, z) look-at) triples with distinct names"
+        try:
+            cams = tuple((n, tuple(float(v) for v in p), tuple(float(v) for v in a))
+                         for n, p, a in self.side_cameras)
+        except (TypeError, ValueError):
+            raise ConfigError("SceneConfig", "side_cameras", self.side_cameras,
+                              accepted) from None
+        names = [n for n, _, _ in cams]
+        if (len(set(names)) != len(names) or not all(isinstance(n, str) and n.isidentifier()
+                                                     for n in names)
+                or set(names) & {"wrist", "workspace", "imagined"}):
+            raise ConfigError("SceneConfig", "side_cameras", names,
+                              accepted + ", none called wrist, workspace or imagined")
+        for n, pos, at in cams:
+            _vec("SceneConfig", f"side_cameras[{n}] position", pos, 3)
+            _vec("SceneConfig", f"side_cameras[{n}] look-at", at, 3)
+            if pos == at:
+                raise ConfigError("SceneConfig", f"side_cameras[{n}]", pos,
+                                  "a look-at point other than the position")
+        object.__setattr__(self, "side_cameras", cams)  # hashable, whatever it was read from
 
 
 @dataclass(frozen=True, slots=True)

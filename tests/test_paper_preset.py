@@ -73,9 +73,11 @@ def test_bad_candidate_reading_is_refused_by_name() -> None:
 
 
 def test_visible_targets_are_known_in_nearly_every_decision() -> None:
-    doc = run_e3(variant_configs(PRESETS["paper"], ["greedy"]), seeds=[3], episodes=4)
+    # Greedy knows only what the current frames show; the arm hides targets from some cameras.
+    doc = run_e3(variant_configs(PRESETS["paper"], ["greedy"]), seeds=[0, 1], episodes=5,
+                 workers=2)
     perception = doc["variants"]["greedy"]["perception"]
-    assert perception["visible_step_decisions"] == 4 * 3 * 10
+    assert perception["visible_step_decisions"] == 2 * 5 * 3 * 10
     assert perception["goal_known_rate"] >= 0.99
 
 

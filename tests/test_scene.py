@@ -6,7 +6,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from alp3d_core.e3.targets import sample_targets
+from alp3d_core.e3.targets import EpisodeTargets, sample_targets
+from alp3d_core.frames import SEG_LABELS
+from alp3d_core.robot import Simulator
 from alp3d_core.robot.bridge import KinematicBridge
 from alp3d_core.robot.scene import LABELS, E3Scene
 
@@ -18,9 +20,22 @@ def test_scene_compiles_and_steps_without_warnings(scene: E3Scene) -> None:
     mujoco.mj_step(model, data, nstep=500)
     assert all(w.number == 0 for w in data.warning), [w.number for w in data.warning]
     assert np.all(np.isfinite(data.qpos))
-    for name in ("wrist", "workspace", "imagined"):
+    for name in ("wrist", "workspace", "left", "right", "low", "imagined"):
         assert model.camera(name).id >= 0
     assert model.site("tcp").id >= 0
+    assert scene.cameras == ("wrist", "workspace", "left", "right", "low")
+
+
+def test_every_fixed_camera_sees_the_targets_at_home(scene: E3Scene,
+                                                    targets: EpisodeTargets) -> None:
+    sim = Simulator(scene, targets.positions)
+    frames = sim.observe()
+    assert set(frames) == set(scene.cameras)
+    for cam in ("workspace", "left", "right", "low"):
+        seg = frames[cam].segmentation
+        assert all((seg == SEG_LABELS[lab]).sum() > 0 for lab in targets.positions), cam
+    with pytest.raises(ValueError, match=r"unknown camera 'top'.*'wrist', 'workspace'"):
+        sim.observe(["top"])
 
 
 def test_tcp_offset_is_rigid(scene: E3Scene) -> None:

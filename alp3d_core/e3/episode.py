@@ -131,6 +131,7 @@ class EpisodeRunner:
         self.sim = Simulator(self.scene, self.targets.positions, model=self.scene.sim_model())
         self.results: list[StepResult] = []
         self.actions_total = 0
+        self._side_cameras = [c for c in self.scene.cameras if c not in CAMERAS]
         if self._emit:
             labels = tuple(LABELS)
             self._emit(EpisodeStarted(
@@ -166,13 +167,16 @@ class EpisodeRunner:
         frames_wanted = self._emit is not None and self.emitter.frames_wanted
         wants_rgb = frames_wanted or wants_real_rgb(self.world_model)
         frames = self.sim.observe(CAMERAS, rgb=wants_rgb)
+        frames.update(self.sim.observe(self._side_cameras))  # perception's only: no RGB
         cfg = self.scene.config
         percepts = perceive(frames.values(), min_pixels=cfg.min_visible_pixels,
+                            min_frame_pixels=cfg.min_frame_pixels,
                             radius=cfg.target_radius_m)
         emit = self._emit
         if emit:
             if frames_wanted:
-                for cam, f in frames.items():
+                for cam in CAMERAS:
+                    f = frames[cam]
                     assert f.intrinsics is not None
                     emit(RealFrame(camera=cam, c2w=f.c2w, intrinsics=f.intrinsics, rgb=f.rgb,
                                    depth=f.depth, segmentation=f.segmentation))

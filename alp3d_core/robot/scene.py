@@ -55,6 +55,7 @@ class E3Scene:
     hand_body: int
     wrist_cam: int
     workspace_cam: int
+    fixed_cams: dict[str, int]  # every fixed camera by name: the workspace and side cameras
     eye_mocap: int  # mocap index of imagined_eye
     eye_cam: int
     target_mocap: dict[str, int]
@@ -65,6 +66,19 @@ class E3Scene:
     geom_label: NDArray[np.int16]  # (ngeom,) SEG_LABELS value of every geom
     # The simulation model episodes of this scene share (see sim_model); made on first use.
     _sim_model: list[mujoco.MjModel] = field(default_factory=list, repr=False, compare=False)
+
+    @property
+    def cameras(self) -> tuple[str, ...]:
+        """Every real camera perception looks through: the wrist's, then the fixed ones."""
+        return ("wrist", *self.fixed_cams)
+
+    def camera_id(self, name: str) -> int:
+        """The MuJoCo id of real camera ``name``, or a ValueError naming the cameras."""
+        if name == "wrist":
+            return self.wrist_cam
+        if name not in self.fixed_cams:
+            raise ValueError(f"unknown camera {name!r}; expected one of {self.cameras}")
+        return self.fixed_cams[name]
 
     def sim_model(self) -> mujoco.MjModel:
         """This scene's simulation model: one private copy, reset for each episode and shared
@@ -119,9 +133,10 @@ def _build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
                     quat=list(cfg.wrist_quat_in_hand), fovy=cfg.wrist_fovy_deg)
     hand.add_site(name="tcp", pos=[0.0, 0.0, cfg.tcp_offset_m], size=[0.004, 0, 0],
                   rgba=[1, 1, 0, 0.0], group=4)
-    spec.worldbody.add_camera(name="workspace", pos=list(cfg.workspace_pos),
-                              xyaxes=lookat_xyaxes(cfg.workspace_pos, cfg.workspace_lookat),
-                              fovy=cfg.workspace_fovy_deg)
+    for name, pos, at in (("workspace", cfg.workspace_pos, cfg.workspace_lookat),
+                          *cfg.side_cameras):
+        spec.worldbody.add_camera(name=name, pos=list(pos), xyaxes=lookat_xyaxes(pos, at),
+                                  fovy=cfg.workspace_fovy_deg)
     eye = spec.worldbody.add_body(name="imagined_eye", mocap=True, pos=[0, 0, 2.0])
     eye.add_camera(name="imagined", fovy=cfg.wrist_fovy_deg)
     centre = [(lo + hi) / 2 for lo, hi in zip(cfg.target_box_min, cfg.target_box_max)]
@@ -171,6 +186,8 @@ def _build_scene(cfg: SceneConfig) -> E3Scene:
         hand_body=model.body("hand").id,
         wrist_cam=model.camera("wrist").id,
         workspace_cam=model.camera("workspace").id,
+        fixed_cams={n: model.camera(n).id
+                    for n in ("workspace", *(c[0] for c in cfg.side_cameras))},
         eye_mocap=int(model.body_mocapid[model.body("imagined_eye").id]),
         eye_cam=model.camera("imagined").id,
         target_mocap={lab: int(model.body_mocapid[model.body(f"target_{lab}").id])

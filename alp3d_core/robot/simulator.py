@@ -22,7 +22,7 @@ from alp3d_core.robot.scene import HIDDEN_GROUP, LABELS, E3Scene
 
 __all__ = ["CAMERAS", "Execution", "Simulator"]
 
-CAMERAS = ("wrist", "workspace")
+CAMERAS = ("wrist", "workspace")  # the cameras a person watches (the debugger shows these)
 F64 = NDArray[np.float64]
 
 
@@ -107,15 +107,16 @@ class Simulator:
 
     def camera_c2w(self, camera: str) -> F64:
         """(4, 4) c2w of a real camera from MuJoCo's own camera pose."""
-        cid = self.scene.wrist_cam if camera == "wrist" else self.scene.workspace_cam
+        cid = self.scene.camera_id(camera)
         T = np.eye(4)
         T[:3, :3] = self.data.cam_xmat[cid].reshape(3, 3)
         T[:3, 3] = self.data.cam_xpos[cid]
         return T
 
-    def observe(self, cameras: Iterable[str] = CAMERAS, *, rgb: bool = False,
+    def observe(self, cameras: Iterable[str] | None = None, *, rgb: bool = False,
                 visual_rgb: bool = True) -> dict[str, Frame]:
-        """Real frames (depth and segmentation, RGB when asked) of the named cameras.
+        """Real frames (depth and segmentation, RGB when asked) of the named cameras, by
+        default of every camera of the scene.
 
         ``visual_rgb`` draws the RGB image with the visual meshes (as a person would see it);
         depth and segmentation use the scene's ``render_geoms``.
@@ -123,11 +124,9 @@ class Simulator:
         cfg = self.scene.config
         frames = {}
         tcp = self.tcp()
-        for cam in cameras:
-            if cam not in CAMERAS:
-                raise ValueError(f"unknown camera {cam!r}; expected one of {CAMERAS}")
+        for cam in self.scene.cameras if cameras is None else cameras:
             wrist = cam == "wrist"
-            cid = self.scene.wrist_cam if wrist else self.scene.workspace_cam
+            cid = self.scene.camera_id(cam)
             fovy = cfg.wrist_fovy_deg if wrist else cfg.workspace_fovy_deg
             h, w = cfg.wrist_hw if wrist else cfg.real_hw
             renderer = renderer_for(self.scene, h, w)
