@@ -63,7 +63,9 @@ def status_text(st: SessionStatus, snap: TreeSnapshot | None) -> str:
         old = alive & (snap.created_cycle < snap.cycle)
         old[snap.root] = False  # the root is where the arm is, not a kept prediction
         kept = int(old.sum())
-        tree = (f", {int(alive.sum())} nodes alive, {kept} kept from earlier cycles")
+        n_alive = int(alive.sum())
+        tree = (f", {n_alive:,} node{'' if n_alive == 1 else 's'} alive, {kept:,} kept from "
+                "earlier cycles")
         if 0 < st.node_cap <= snap.size:
             tree += (f" · **tree-size cap reached** ({snap.size:,} nodes this episode, cap "
                      f"{st.node_cap:,}): simulations go on, the tree no longer grows")
