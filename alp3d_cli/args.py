@@ -129,9 +129,9 @@ def add_agent_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--threshold", type=float, help="success radius (m)")
     g.add_argument("--actions-per-step", type=int, help="physical actions per step")
     g.add_argument("--stop-radius", type=float, help="end a step early within this radius (m)")
-    names = ", ".join(ADDITIONS)
+    names = "; ".join(f"{a.name}: {a.what}" for a in ADDITIONS.values())
     g.add_argument("--with", dest="additions_on", metavar="NAMES",
-                   help=f"switch on the project's additions named (comma-separated: {names})")
+                   help=f"switch on the project's additions named, comma-separated ({names})")
     g.add_argument("--without", dest="additions_off", metavar="NAMES",
                    help="switch off the project's additions named")
     g.add_argument("--candidates", metavar="READING",

@@ -14,6 +14,7 @@ from alp3d_core.e3.benchmark import run_e3, variant_configs
 from alp3d_core.e3.factories import make_agent
 from alp3d_core.e3.presets import ADDITIONS, PRESETS, additions_of, with_additions
 from alp3d_core.e3.targets import episode_rng
+from alp3d_core.errors import ConfigError
 from alp3d_core.robot import E3Scene, KinematicBridge
 from alp3d_core.scorers import Goal
 
@@ -68,7 +69,7 @@ def test_greedy_scores_the_stated_number_of_candidates(
 
 
 def test_bad_candidate_reading_is_refused_by_name() -> None:
-    with pytest.raises(Exception, match=r"candidates .*'capacity', 'branching' or an integer"):
+    with pytest.raises(ConfigError, match=r"candidates .*'capacity', 'branching' or an integer"):
         AgentConfig(candidates="twenty")
 
 

@@ -105,17 +105,14 @@ def _success_at(step: StepResult, threshold: float) -> bool:
 _SAMPLES = {"non_mem": (1, 2, 3), "mem": (4, 5), "step5": (5,), "overall": (1, 2, 3, 4, 5)}
 
 
-def _rate(values: list[float], trials: list[int]) -> dict[str, Any]:
-    """Mean ± population std over seeds, and the 95% Wilson interval over the pooled trials."""
+def _rate(values: list[float], res: list[EpisodeResult], steps: tuple[int, ...]) -> dict[str, Any]:
+    """Mean ± population std of per-seed ``values``, and the 95% Wilson interval over every
+    attempt of ``steps`` pooled."""
+    hits = [st.success for r in res for st in r.steps if st.step in steps]
     out: dict[str, Any] = mean_std(values)
-    ci = wilson_interval(sum(trials[:1]), trials[1]) if len(trials) == 2 else None
+    ci = wilson_interval(sum(hits), len(hits))
     out["ci95"] = None if ci is None else [round(ci[0], 4), round(ci[1], 4)]
     return out
-
-
-def _pooled(res: list[EpisodeResult], steps: tuple[int, ...]) -> list[int]:
-    hits = [st.success for r in res for st in r.steps if st.step in steps]
-    return [int(sum(hits)), len(hits)]
 
 
 def _compute(res: list[EpisodeResult], cfg: AgentConfig | None) -> dict[str, Any]:
@@ -172,8 +169,8 @@ def summarise(results: dict[str, list[EpisodeResult]], seeds: Sequence[int],
             extra[f"{thr:g}"] = {"non_mem_sr": mean_std(nm), "mem_sr": mean_std(m),
                                  "step_sr": np.mean(st, axis=0).tolist() if st else []}
         summary[variant] = {
-            "non_mem_sr": _rate(non_mem, _pooled(res, _SAMPLES["non_mem"])),
-            "mem_sr": _rate(mem, _pooled(res, _SAMPLES["mem"])),
+            "non_mem_sr": _rate(non_mem, res, _SAMPLES["non_mem"]),
+            "mem_sr": _rate(mem, res, _SAMPLES["mem"]),
             "step_sr": step_sr, "per_seed": {"non_mem_sr": non_mem, "mem_sr": mem},
             "success_at": extra,
             "mean_actions_per_step": float(np.mean([s.actions for r in res for s in r.steps])),
@@ -194,9 +191,8 @@ def summarise(results: dict[str, list[EpisodeResult]], seeds: Sequence[int],
     return summary
 
 
-def _matched(configs: dict[str, AgentConfig], calls: float) -> dict[str, AgentConfig]:
-    """The baselines given ``calls`` candidates per decision (rounded, at least 1)."""
-    n = max(1, round(calls))
+def _matched(configs: dict[str, AgentConfig], n: int) -> dict[str, AgentConfig]:
+    """The baselines given ``n`` candidates per decision."""
     return {v: dataclasses.replace(c, candidates=n) if v in BASELINES else c
             for v, c in configs.items()}
 
@@ -228,9 +224,9 @@ def run_e3(configs: dict[str, AgentConfig], *, seeds: Sequence[int], episodes: i
                                     workers=workers, progress=progress and _offset(progress, 0,
                                                                                    total)))
         calls = _compute(results[match_compute], None)["wm_calls_per_decision"] or 1.0
-        configs = _matched(configs, calls)
-        matched = {"variant": match_compute, "wm_calls_per_decision": calls,
-                   "candidates": max(1, round(calls))}
+        n = max(1, round(calls))
+        configs = _matched(configs, n)
+        matched = {"variant": match_compute, "wm_calls_per_decision": calls, "candidates": n}
     rest = {v: c for v, c in configs.items() if v not in results}
     done = total - len(rest) * len(seeds) * episodes
     results.update(run_episodes(rest, seeds, episodes, scene_config=scene_config,
