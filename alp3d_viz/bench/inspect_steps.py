@@ -31,11 +31,19 @@ def _shown(app: LiveApp) -> str:
     return app.readouts.status_md.content.split("\n")[0].replace("**", "")
 
 
+RETRIES: list[int] = []  # scrub entries the page did not deliver and that were sent again
+
+
 def _timed(page: Page, app: LiveApp, act: Any) -> float:
-    """Milliseconds from ``act()`` to the page showing the session's new status."""
+    """Milliseconds from ``act()`` to the page showing the session's new status. An entry
+    the server never receives (the page busy redrawing) is sent again after 10 s, counted
+    in RETRIES; the time then includes the wait."""
     before = app.session.status()
     t = time.perf_counter()
     act()
+    if not wait_until(lambda: app.session.status() != before, every=0.002, timeout=10):
+        RETRIES.append(1)
+        act()
     assert wait_until(lambda: app.session.status() != before, every=0.002, timeout=60)
     # The status line is written last in a redraw: once the page shows it, it shows the rest.
     assert wait_until(lambda: _shown(app) in page_text(page) and app.session.status() != before
@@ -112,5 +120,6 @@ def inspect_steps(path: Path = SAMPLE) -> dict[str, Any]:
             "inspect_scrub_ms_each": [round(x) for x in scrubs],
             "inspect_step_ms": statistics.median(steps), "inspect_step_ms_max": max(steps),
             "inspect_scrub_ms": statistics.median(scrubs), "inspect_scrub_ms_max": max(scrubs),
+            "inspect_retries": len(RETRIES),
             "inspect_events": session.length, "inspect_file": path.name,
             "inspect_open_s": open_s, "inspect_open_settled": opened}
