@@ -10,7 +10,8 @@ import os
 from pathlib import Path
 from typing import Any
 
-from alp3d_core.config import AgentConfig
+from alp3d_core.config import AgentConfig, SceneConfig
+from alp3d_core.e3.obstacles import TASKS, task_scene
 from alp3d_core.e3.presets import ADDITIONS, preset, with_additions
 from alp3d_core.errors import Alp3dError
 
@@ -23,6 +24,7 @@ __all__ = [
     "int_list",
     "minutes",
     "port",
+    "scene_config_from_args",
     "speed",
     "writable_path",
 ]
@@ -110,6 +112,9 @@ def writable_path(path: str | None, flag: str) -> Path | None:
 def add_agent_arguments(p: argparse.ArgumentParser) -> None:
     """Planner and protocol flags shared by ``e3``, ``record`` and ``live``."""
     g = p.add_argument_group("planner (defaults come from --preset)")
+    g.add_argument("--task", metavar="TASK",
+                   help="e3 (the paper's benchmark, the default) or e3-o (E3 with plates "
+                        "across the straight paths)")
     g.add_argument("--preset", default="alp3d", help="alp3d (project defaults) or paper")
     g.add_argument("--depth", "-D", type=int, help="lookahead depth D")
     g.add_argument("--branching", "-B", type=int, help="candidate actions per node B")
@@ -169,6 +174,17 @@ def agent_config_from_args(a: argparse.Namespace, variant: str | None = None) ->
                          off=_names(getattr(a, "additions_off", None), "--without"))
     return dataclasses.replace(cfg, mcts=dataclasses.replace(cfg.mcts, **mcts),
                                sampler=dataclasses.replace(cfg.sampler, **sampler), **top)
+
+
+def scene_config_from_args(a: argparse.Namespace, default: SceneConfig | None = None
+                           ) -> SceneConfig:
+    """The scene of ``--task``; without it, ``default`` (e.g. a results file's) or E3's."""
+    task = getattr(a, "task", None)
+    if task is None:
+        return default or SceneConfig()
+    if task not in TASKS:
+        raise UsageError(f"--task: unknown task {task!r}; choose from {', '.join(TASKS)}")
+    return task_scene(task, default)
 
 
 def _names(text: str | None, flag: str) -> list[str]:

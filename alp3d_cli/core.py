@@ -21,6 +21,7 @@ from alp3d_cli.args import (
     count,
     index,
     int_list,
+    scene_config_from_args,
     writable_path,
 )
 from alp3d_core.config import VARIANTS
@@ -81,6 +82,7 @@ def _cmd_e3(a: argparse.Namespace) -> int:
         raise UsageError(f"--plot {plot}: give a .png, .pdf or .svg file")
     plot_figure = _figure_plotter() if plot is not None else None
     base = agent_config_from_args(a)
+    scene = scene_config_from_args(a)
     configs = variant_configs(base, variants)
     bar = tqdm(total=len(variants) * len(seeds) * a.episodes, unit="ep", disable=a.quiet,
                dynamic_ncols=True)
@@ -91,7 +93,8 @@ def _cmd_e3(a: argparse.Namespace) -> int:
 
     try:
         doc = run_e3(configs, seeds=seeds, episodes=a.episodes, workers=a.workers,
-                     preset=a.preset, match_compute=a.match_compute, progress=progress)
+                     preset=a.preset, match_compute=a.match_compute, progress=progress,
+                     scene_config=scene)
     finally:
         bar.close()
     print(e3_table(doc))

@@ -23,6 +23,7 @@ from alp3d_cli.args import (
     index,
     minutes,
     port,
+    scene_config_from_args,
     speed,
     writable_path,
 )
@@ -36,6 +37,7 @@ __all__ = ["register"]
 def _cmd_live(a: argparse.Namespace) -> int:
     from alp3d_viz.live.access import LOCAL_HOSTS, needs_token, new_token  # noqa: PLC0415 - viz extra, on use
     from alp3d_viz.live.app import LiveApp, serve  # noqa: PLC0415 - viz extra, on use
+    from alp3d_viz.live.failures import results_scene  # noqa: PLC0415 - viz extra, on use
 
     if a.host not in LOCAL_HOSTS and not a.expose:
         raise Alp3dError(f"--host {a.host} would expose the debugger beyond this machine; "
@@ -43,11 +45,12 @@ def _cmd_live(a: argparse.Namespace) -> int:
     if a.no_token and not a.expose:
         raise Alp3dError("--no-token only makes sense with --expose (a local server has none)")
     cfg = agent_config_from_args(a, variant=a.variant)
+    scene = scene_config_from_args(a, results_scene(a.results) if a.results else None)
     token = new_token() if needs_token(a.host, a.expose, a.no_token) else None
     app = LiveApp(cfg, host=a.host, port=a.port, seed=a.seed, episode=a.episode,
                   results=a.results, speed=a.speed, start_playing=a.play,
                   first_cycle=not a.paused and not a.play, detailed_robot=a.detailed_robot,
-                  token=token)
+                  token=token, scene_config=scene)
     print(f"alp3d live: open {app.url}  (Ctrl-C to stop)", flush=True)
     if token is not None:
         print("alp3d live: only that address (it holds a one-off token) can change the "
@@ -71,7 +74,8 @@ def _cmd_record(a: argparse.Namespace) -> int:
     try:
         results = record_episodes(cfg, seed=a.seed, episodes=episodes, out=out,
                                   frames=not a.no_frames, imagined_every=a.imagined_every,
-                                  lossless=a.lossless_frames, progress=not a.quiet)
+                                  lossless=a.lossless_frames, progress=not a.quiet,
+                                  scene_config=scene_config_from_args(a))
     except KeyboardInterrupt:
         print(f"interrupted: {out} keeps every complete step", file=sys.stderr)
         return 130

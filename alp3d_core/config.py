@@ -24,6 +24,7 @@ __all__ = [
     "MAX_CANDIDATES",
     "MAX_DEPTH",
     "MAX_NODES",
+    "MAX_OBSTACLES",
     "SAMPLERS",
     "SCORERS",
     "VARIANTS",
@@ -51,6 +52,7 @@ WORLD_MODELS = ("geometric", "mujoco", "latent")
 SAMPLERS = ("joint", "directed")
 CANDIDATE_READINGS = ("capacity", "branching")
 MAX_CANDIDATES = 4096
+MAX_OBSTACLES = 8
 
 
 def _finite(owner: str, name: str, value: float, *, low: float | None = None,
@@ -133,6 +135,9 @@ class SceneConfig:
     settle_qvel: float = 0.02
     settle_min_steps: int = 20
     settle_max_steps: int = 1500
+    # E3-O: obstacle slots in the model (0: plain E3). Each episode places a plate across the
+    # straight path of each step long enough to hold one (alp3d_core.e3.obstacles).
+    obstacles: int = 0
 
     def __post_init__(self) -> None:
         o = "SceneConfig"
@@ -171,6 +176,7 @@ class SceneConfig:
         _finite(o, "settle_qvel", self.settle_qvel, low=0.0, strict_low=True)
         _positive_int(o, "settle_min_steps", self.settle_min_steps)
         _positive_int(o, "settle_max_steps", self.settle_max_steps, low=self.settle_min_steps)
+        _positive_int(o, "obstacles", self.obstacles, low=0, high=MAX_OBSTACLES)
 
 
     def _check_side_cameras(self) -> None:

@@ -28,7 +28,8 @@ F64 = NDArray[np.float64]
 __all__ = ["SEG_LABELS", "Frame", "backproject", "intrinsics", "project"]
 
 # Segmentation labels: 0 nothing, 1..3 targets A, B, C, then the robot and the rest.
-SEG_LABELS = {"background": 0, "A": 1, "B": 2, "C": 3, "robot": 4, "floor": 5}
+SEG_LABELS = {"background": 0, "A": 1, "B": 2, "C": 3, "robot": 4, "floor": 5,
+              "obstacle": 6}
 
 
 @dataclass(frozen=True, slots=True, eq=False)

@@ -7,10 +7,11 @@ import functools
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["GOLD", "UNVISITED", "legend_html", "q_colors"]
+__all__ = ["BLOCKED", "GOLD", "UNVISITED", "legend_html", "q_colors"]
 
 GOLD = (245, 158, 11)
 UNVISITED = (150, 150, 150)
+BLOCKED = (215, 25, 60)  # E3-O: nodes whose motion an obstacle blocks
 
 
 @functools.lru_cache(maxsize=1)

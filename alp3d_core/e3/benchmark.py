@@ -19,6 +19,7 @@ import numpy as np
 
 from alp3d_core.config import AgentConfig, SceneConfig, config_from_dict, config_to_dict
 from alp3d_core.e3.episode import EpisodeResult, StepResult, run_episode
+from alp3d_core.e3.obstacles import task_of
 from alp3d_core.e3.presets import additions_of
 from alp3d_core.e3.protocol import EXTRA_THRESHOLDS, PAPER_TABLE1
 from alp3d_core.e3.stats import mean_std, welch, wilson_interval
@@ -43,7 +44,8 @@ def _episode_task(args: tuple[dict[str, Any], dict[str, Any], int, int]) -> dict
 
 def _result_from_dict(variant: str, d: dict[str, Any]) -> EpisodeResult:
     steps = tuple(StepResult(**s) for s in d["steps"])
-    return EpisodeResult(variant, d["seed"], d["episode"], steps, d.get("targets", {}))
+    return EpisodeResult(variant, d["seed"], d["episode"], steps, d.get("targets", {}),
+                         d.get("obstacles", []))
 
 
 def _init_worker() -> None:
@@ -139,6 +141,24 @@ def _perception(res: list[EpisodeResult]) -> dict[str, Any]:
             "goal_known_rate": (decisions - unknown) / decisions if decisions else None}
 
 
+def _obstacle_block(res: list[EpisodeResult]) -> dict[str, Any] | None:
+    """E3-O: success on the steps with a plate of their own and on the others, and contact
+    with the plates (None on E3)."""
+    if not any(r.obstacles for r in res):
+        return None
+    own = [(st, int(st.step) in {int(o[8]) for o in r.obstacles}) for r in res for st in r.steps]
+    blocked = [st.success for st, b in own if b]
+    free = [st.success for st, b in own if not b]
+    steps = [st for st, _ in own]
+    return {"plates_per_episode": float(np.mean([len(r.obstacles) for r in res])),
+            "blocked_steps": len(blocked),
+            "blocked_sr": float(np.mean(blocked)) if blocked else None,
+            "free_sr": float(np.mean(free)) if free else None,
+            "steps_with_contact": sum(st.contacts > 0 for st in steps),
+            "contacts_per_step": float(np.mean([st.contacts for st in steps])),
+            "max_penetration_m": max(st.penetration_m for st in steps)}
+
+
 def _episode_means(res: list[EpisodeResult], steps: tuple[int, ...]) -> list[float]:
     return [float(np.mean([st.success for st in r.steps if st.step in steps])) for r in res]
 
@@ -168,14 +188,17 @@ def summarise(results: dict[str, list[EpisodeResult]], seeds: Sequence[int],
             nm, m, st = _per_seed(res, seeds, functools.partial(_success_at, threshold=thr))
             extra[f"{thr:g}"] = {"non_mem_sr": mean_std(nm), "mem_sr": mean_std(m),
                                  "step_sr": np.mean(st, axis=0).tolist() if st else []}
+        overall = [float(np.mean(st)) for st in steps]
         summary[variant] = {
             "non_mem_sr": _rate(non_mem, res, _SAMPLES["non_mem"]),
             "mem_sr": _rate(mem, res, _SAMPLES["mem"]),
+            "overall_sr": _rate(overall, res, _SAMPLES["overall"]),
             "step_sr": step_sr, "per_seed": {"non_mem_sr": non_mem, "mem_sr": mem},
             "success_at": extra,
             "mean_actions_per_step": float(np.mean([s.actions for r in res for s in r.steps])),
             "compute": _compute(res, (configs or {}).get(variant)),
             "perception": _perception(res),
+            **({"obstacles": o} if (o := _obstacle_block(res)) is not None else {}),
             "vs": {o: _compare(res, results[o]) for o in results if o != variant},
             "episodes": [r.to_dict() for r in res],
         }
@@ -237,11 +260,13 @@ def run_e3(configs: dict[str, AgentConfig], *, seeds: Sequence[int], episodes: i
     variants = summarise(results, seeds, threshold, configs)
     failures = [
         {"variant": v, "seed": r.seed, "episode": r.episode, "step": st.step,
-         "final_distance_m": st.final_distance_m, "memory_required": st.memory_required}
+         "final_distance_m": st.final_distance_m, "memory_required": st.memory_required,
+         **({"contacts": st.contacts} if r.obstacles else {})}
         for v, res in results.items() for r in res for st in r.steps if not st.success]
     return {
         "protocol": "E3",
-        "config": {"preset": preset, "scene": config_to_dict(scene_config),
+        "config": {"task": task_of(scene_config), "preset": preset,
+                   "scene": config_to_dict(scene_config),
                    "variants": {v: config_to_dict(c) for v, c in configs.items()},
                    "additions": {v: additions_of(c) for v, c in configs.items()},
                    "match_compute": matched, "workers": workers},

@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from alp3d_core.config import AgentConfig, MCTSConfig, SceneConfig, check_run, config_to_dict
 from alp3d_core.e3.factories import make_agent
+from alp3d_core.e3.obstacles import sample_obstacles
 from alp3d_core.e3.protocol import MIDPOINT, OCCLUDE_AFTER_STEP, OCCLUDED, STEPS, goal_parts
 from alp3d_core.e3.targets import EpisodeTargets, episode_rng, sample_targets
 from alp3d_core.events import (
@@ -36,9 +37,22 @@ from alp3d_core.events import (
 from alp3d_core.perception import AnchorMemory, Percept, StepAnchor, perceive
 from alp3d_core.planning.selection import Decision, is_zero_action
 from alp3d_core.planning.tree import TreeSnapshot
-from alp3d_core.robot import CAMERAS, LABELS, E3Scene, KinematicBridge, Simulator, build_scene
+from alp3d_core.robot import (
+    CAMERAS,
+    LABELS,
+    CollisionChecker,
+    E3Scene,
+    KinematicBridge,
+    Simulator,
+    build_scene,
+)
 from alp3d_core.scorers import Goal
-from alp3d_core.world_models import close_world_model, observe, wants_real_rgb
+from alp3d_core.world_models import (
+    close_world_model,
+    observe,
+    place_scene_obstacles,
+    wants_real_rgb,
+)
 
 __all__ = ["EpisodeResult", "EpisodeRunner", "StepResult", "run_episode"]
 
@@ -61,6 +75,9 @@ class StepResult:
     moves: int = 0  # decisions that moved the arm (a non-zero action)
     goal_unknown: int = 0  # decisions taken with no estimate of the goal
     wm_calls: int = 0  # frames asked of the world model during the step
+    # E3-O: physics checks that found the arm touching an obstacle, and the deepest contact.
+    contacts: int = 0
+    penetration_m: float = 0.0
 
     def success_at(self, threshold_m: float) -> bool:
         """Success at another radius."""
@@ -80,11 +97,16 @@ class EpisodeResult:
     episode: int
     steps: tuple[StepResult, ...]
     targets: dict[str, list[float]] = field(default_factory=dict)
+    obstacles: list[list[float]] = field(default_factory=list)  # E3-O: Obstacle.row() each
 
     def to_dict(self) -> dict[str, object]:
-        """The results-file form (E3.md)."""
-        return {"seed": self.seed, "episode": self.episode, "targets": self.targets,
-                "steps": [s.to_dict() for s in self.steps]}
+        """The results-file form (E3.md); E3-O episodes add their obstacles."""
+        out: dict[str, object] = {"seed": self.seed, "episode": self.episode,
+                                  "targets": self.targets,
+                                  "steps": [s.to_dict() for s in self.steps]}
+        if self.obstacles:
+            out["obstacles"] = self.obstacles
+        return out
 
 
 def _true_goal(label: str, targets: dict[str, F64]) -> F64:
@@ -122,13 +144,20 @@ class EpisodeRunner:
         self.scene = scene or build_scene(scene_config)
         self.bridge = KinematicBridge(self.scene)
         self.targets = targets or sample_targets(self.scene, seed, episode, self.bridge)
+        # E3-O: the plates are static scene geometry every agent knows alike.
+        self.obstacles = sample_obstacles(self.scene, self.targets, self.bridge).obstacles
         self.emitter = Emitter(sinks)
         self._emit = self.emitter.emit if self.emitter.active else None
         self.memory = AnchorMemory() if config.uses_memory else None
+        self.collision = (CollisionChecker(self.scene, self.obstacles) if self.obstacles
+                          else None)
         self.agent, self.world_model = make_agent(
             config, scene=self.scene, bridge=self.bridge, rng=episode_rng(seed, episode, 1),
-            emitter=self.emitter, memory=self.memory)
+            emitter=self.emitter, memory=self.memory, collision=self.collision)
+        place_scene_obstacles(self.world_model, self.obstacles)
         self.sim = Simulator(self.scene, self.targets.positions, model=self.scene.sim_model())
+        self.sim.place_obstacles(self.obstacles)
+        self._contacts, self._depth = 0, 0.0
         self.results: list[StepResult] = []
         self.actions_total = 0
         self._side_cameras = [c for c in self.scene.cameras if c not in CAMERAS]
@@ -137,6 +166,7 @@ class EpisodeRunner:
             self._emit(EpisodeStarted(
                 seed=self.seed, episode=self.episode, variant=config.variant, labels=labels,
                 targets=np.stack([self.targets.positions[k] for k in labels]),
+                obstacles=tuple(o.row() for o in self.obstacles),
                 config_json=json.dumps({"agent": config_to_dict(config),
                                         "scene": config_to_dict(self.scene.config)},
                                        sort_keys=True)))
@@ -222,6 +252,7 @@ class EpisodeRunner:
         dist = float(np.linalg.norm(self.sim.tcp() - goal_true))
         min_dist = dist
         actions = moves = unknown = 0
+        self._contacts, self._depth = 0, 0.0
         calls0 = self.agent.world_model_calls
         goal: Goal | None = None
         while actions < self.config.actions_per_step:
@@ -254,7 +285,8 @@ class EpisodeRunner:
                             final_distance_m=dist, min_distance_m=min_dist, actions=actions,
                             memory_required=memory_required, goal_known=goal is not None,
                             decisions=actions, moves=moves, goal_unknown=unknown,
-                            wm_calls=self.agent.world_model_calls - calls0)
+                            wm_calls=self.agent.world_model_calls - calls0,
+                            contacts=self._contacts, penetration_m=self._depth)
         if self.memory is not None:
             c2w, tcp = self.bridge.c2w_tcp(self.sim.q)
             believed = goal.position if goal is not None else np.full(3, np.nan)
@@ -264,7 +296,8 @@ class EpisodeRunner:
                                    sightings=step))
         if emit:
             emit(StepEnded(step=step, success=result.success, final_distance_m=dist,
-                           min_distance_m=min_dist, actions=actions, goal_known=result.goal_known))
+                           min_distance_m=min_dist, actions=actions, goal_known=result.goal_known,
+                           contacts=self._contacts))
         if step == OCCLUDE_AFTER_STEP:
             self.sim.occlude(OCCLUDED)
         self.results.append(result)
@@ -281,11 +314,15 @@ class EpisodeRunner:
     def _execute(self, decision: Decision, c2w_before: F64) -> None:
         execution = self.sim.execute(decision.action)
         self.actions_total += 1
+        self._contacts += execution.contacts
+        self._depth = max(self._depth, execution.penetration_m)
         if self._emit:
             c2w, tcp = self.bridge.c2w_tcp(execution.q_measured)
             self._emit(AnchorUpdated(action_index=self.actions_total,
                                      q_command=execution.q_command, q_measured=execution.q_measured,
-                                     c2w_before=c2w_before, c2w_after=c2w, tcp=tcp))
+                                     c2w_before=c2w_before, c2w_after=c2w, tcp=tcp,
+                                     contacts=execution.contacts,
+                                     penetration_m=execution.penetration_m))
         self.agent.advance(decision, execution.q_measured)
 
     def finish(self) -> EpisodeResult:
@@ -300,7 +337,8 @@ class EpisodeRunner:
         close_world_model(self.world_model)
         return EpisodeResult(self.config.variant, self.seed, self.episode, tuple(self.results),
                              {k: [round(float(x), 6) for x in v]
-                              for k, v in self.targets.positions.items()})
+                              for k, v in self.targets.positions.items()},
+                             [[round(v, 6) for v in o.row()] for o in self.obstacles])
 
 
 def run_episode(config: AgentConfig, seed: int, episode: int, *,

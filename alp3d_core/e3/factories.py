@@ -14,7 +14,7 @@ from alp3d_core.events import Emitter
 from alp3d_core.perception import AnchorMemory
 from alp3d_core.planning.agents import Agent, CEMAgent, GreedyAgent, MCTSAgent
 from alp3d_core.planning.samplers import make_sampler
-from alp3d_core.robot import E3Scene, KinematicBridge
+from alp3d_core.robot import CollisionChecker, E3Scene, KinematicBridge
 from alp3d_core.scorers import ExactScorer, HybridScorer, LatentScorer, Scorer, SemanticScorer
 from alp3d_core.world_models import GeometricOracle, MuJoCoWorldModel, WorldModel
 from alp3d_core.world_models.latent import load_latent_world_model
@@ -63,15 +63,16 @@ def make_scorer(name: str, world_model: WorldModel) -> Scorer:
 
 def make_agent(config: AgentConfig, *, scene: E3Scene, bridge: KinematicBridge,
                rng: np.random.Generator, emitter: Emitter | None = None,
-               world_model: WorldModel | None = None,
-               memory: AnchorMemory | None = None) -> tuple[Agent, WorldModel]:
+               world_model: WorldModel | None = None, memory: AnchorMemory | None = None,
+               collision: CollisionChecker | None = None) -> tuple[Agent, WorldModel]:
     """The agent of ``config.variant`` with its sampler, world model and scorer; agents with
-    memory get ``memory`` (their candidates may return to its anchors)."""
+    memory get ``memory`` (their candidates may return to its anchors). ``collision``
+    (E3-O) checks every agent's candidates alike."""
     wm = world_model or make_world_model(config.world_model, scene)
     sampler = make_sampler(config.sampler, bridge, memory if config.uses_memory else None)
     if config.variant == "mcts-d1":
         config = dataclasses.replace(config, mcts=dataclasses.replace(config.mcts, depth=1))
     agent = AGENTS[config.variant](config, bridge=bridge, sampler=sampler, world_model=wm,
                                    scorer=make_scorer(config.scorer, wm), rng=rng,
-                                   emitter=emitter)
+                                   emitter=emitter, collision=collision)
     return agent, wm

@@ -41,7 +41,9 @@ def _fmt(x: float | None, sign: bool = False) -> str:
 def e3_table(doc: dict[str, Any]) -> str:
     """Markdown tables: ours beside the paper's Table 1, per-step SR, thresholds, p-values."""
     matched = doc["config"].get("match_compute")
-    lines = [f"E3, {len(doc['seeds'])} seeds x {doc['episodes_per_seed']} episodes, success at "
+    task = doc["config"].get("task", "e3")
+    lines = [f"{task.upper()}, {len(doc['seeds'])} seeds x {doc['episodes_per_seed']} "
+             "episodes, success at "
              f"{doc['threshold_m'] * 100:g} cm, mean ± std over seeds (population std) "
              f"[95% Wilson interval over all step attempts]; preset "
              f"`{doc['config'].get('preset')}`" + (
@@ -51,7 +53,7 @@ def e3_table(doc: dict[str, Any]) -> str:
              "| paper Δ | paper Step 5 | vs paper: Non-Mem, Memory |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for v, s in doc["variants"].items():
-        p = PAPER_TABLE1.get(v)
+        p = PAPER_TABLE1.get(v) if task == "e3" else None  # the paper has no E3-O
         step5 = s["step_sr"][4] if len(s["step_sr"]) == 5 else None
         delta = None if v == "greedy" else s.get("delta_vs_greedy")
         if p:
@@ -80,6 +82,31 @@ def e3_table(doc: dict[str, Any]) -> str:
         lines.append(f"| {v} | {steps} | {' | '.join(cells)} | {_p(s)} | "
                      f"{s.get('mean_actions_per_step', float('nan')):.1f} | {_fmt(calls)} | "
                      f"{_fmt(known)} |")
+    if doc["config"].get("task") == "e3-o":
+        lines += _obstacle_lines(doc)
     lines.append("")
     lines.append(f"{len(doc['failures'])} failed steps; wall time {doc['wall_time_s']:.1f} s")
     return "\n".join(lines)
+
+
+def _obstacle_lines(doc: dict[str, Any]) -> list[str]:
+    """E3-O: overall SR with its interval, SR on the steps a plate blocks and on the others,
+    contacts, and each variant's overall-SR difference to every other (Welch p)."""
+    lines = ["", "| variant | overall SR | blocked steps SR | other steps SR | plates/episode "
+             "| steps with contact | deepest contact (mm) | overall Δ vs others (p) |",
+             "|---|---|---|---|---|---|---|---|"]
+    for v, s in doc["variants"].items():
+        o = s.get("obstacles") or {}
+        vs = "; ".join(f"{w}: {_fmt(c['overall']['delta'], True)} ({_pval(c['overall'])})"
+                       for w, c in s.get("vs", {}).items())
+        depth = o.get("max_penetration_m")
+        lines.append(f"| {v} | {_ms(s['overall_sr'])} | {_fmt(o.get('blocked_sr'))} | "
+                     f"{_fmt(o.get('free_sr'))} | {_fmt(o.get('plates_per_episode'))} | "
+                     f"{o.get('steps_with_contact', '—')} | "
+                     f"{'—' if depth is None else f'{depth * 1000:.1f}'} | {vs} |")
+    return lines
+
+
+def _pval(c: dict[str, Any]) -> str:
+    p = c.get("p_value")
+    return f"p={p:.3g}" if isinstance(p, (int, float)) else f"p n/a ({c.get('p_value_note')})"

@@ -69,6 +69,8 @@ class EpisodeStarted(Event):
     labels: tuple[str, ...]
     targets: F64  # (3, 3) true positions of A, B, C (the debugger draws them as ghosts)
     config_json: str  # every setting that produced the run
+    # E3-O's plates, each (x, y, z, nx, ny, nz, radius, half-thickness, step); none on E3.
+    obstacles: tuple[tuple[float, ...], ...] = ()
 
 
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)
@@ -99,6 +101,7 @@ class StepEnded(Event):
     min_distance_m: float
     actions: int
     goal_known: bool  # whether the agent had any estimate of the goal at the end
+    contacts: int = 0  # E3-O: physics checks that found the arm touching an obstacle
 
 
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)
@@ -141,6 +144,10 @@ class NodeEvaluated(Event):
     node: int
     score: float
     has_frame: bool  # an ImaginedFrame event with this node id carries the pixels
+    # E3-O: the motion to this node hits an obstacle, so it scores 0; ``free_score`` is what
+    # the scorer gave it (NaN when not blocked).
+    blocked: bool = False
+    free_score: float = float("nan")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)
@@ -195,6 +202,11 @@ class ActionChosen(Event):
     chosen: int  # node id, or -1 when no child could be chosen
     action: F64  # (7,)
     rule: str  # "max-q" (F1), "most-visited" (no F1), "hold", "greedy", "random", "cem", "stay"
+    # E3-O, per child: its own (immediate) score, whether its motion hits an obstacle, and the
+    # score it would have had without the obstacle (NaN when not blocked). Empty on E3.
+    immediate: tuple[float, ...] = ()
+    blocked: tuple[bool, ...] = ()
+    free_score: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)
@@ -220,6 +232,8 @@ class AnchorUpdated(Event):
     c2w_before: F64  # (4, 4)
     c2w_after: F64  # (4, 4) = FK(q_measured) @ T_cam_wrist (paper Eq. 1)
     tcp: F64  # (3,) FK TCP of q_measured
+    contacts: int = 0  # E3-O: physics checks during the action that found an obstacle touched
+    penetration_m: float = 0.0  # the deepest of those contacts
 
 
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)

@@ -23,6 +23,7 @@ from alp3d_core.planning.samplers import CandidateSampler
 from alp3d_core.planning.selection import Decision, Rule, is_zero_action
 from alp3d_core.planning.tree import TreeSnapshot
 from alp3d_core.robot.bridge import KinematicBridge
+from alp3d_core.robot.obstacles import CollisionChecker
 from alp3d_core.scorers import Goal, Scorer, batch_scorer
 from alp3d_core.world_models.base import (
     CountingRenderer,
@@ -83,8 +84,10 @@ class Agent(Protocol):
 class _Base:
     def __init__(self, config: AgentConfig, *, bridge: KinematicBridge, sampler: CandidateSampler,
                  world_model: WorldModel, scorer: Scorer, rng: np.random.Generator,
-                 emitter: Emitter | None) -> None:
+                 emitter: Emitter | None, collision: CollisionChecker | None = None) -> None:
         self.config = config
+        # E3-O: every candidate's motion is checked alike; a blocked one scores 0.
+        self.collision = collision if collision is not None and collision.obstacles else None
         self.bridge = bridge
         self.sampler = sampler
         self.world_model = world_model
@@ -95,6 +98,8 @@ class _Base:
         self.emitter = emitter if emitter is not None and emitter.active else None
         self.q = np.zeros(7)
         self.cycle = 0
+        self._blocked: list[bool] = []  # this decision's candidates (E3-O), for ActionChosen
+        self._free: list[float] = []
 
     def snapshot(self) -> TreeSnapshot | None:
         return None
@@ -133,7 +138,13 @@ class _Base:
     def _evaluate(self, actions: F64, goal: Goal) -> tuple[F64, list[float]]:
         qs = self.bridge.clip(self.q + actions)
         c2ws = np.stack([self.bridge.c2w(q) for q in qs])
-        return qs - self.q, list(self._score(self._render(c2ws), goal))
+        scores = list(self._score(self._render(c2ws), goal))
+        if self.collision is not None:
+            blocked = self.collision.blocked(self.q, qs)
+            self._blocked += blocked
+            self._free += [v if b else math.nan for b, v in zip(blocked, scores)]
+            scores = [0.0 if b else v for b, v in zip(blocked, scores)]
+        return qs - self.q, scores
 
     def _random_move(self, n: int) -> Decision:
         """No goal estimate, no signal: one of n sampled candidates, uniformly at random."""
@@ -154,11 +165,16 @@ class _Base:
             return
         n = len(scores)
         eps = self.config.mcts.zero_action_eps
+        # E3-O's columns, when every candidate was checked (not for CEM's single best).
+        checked = self.collision is not None and len(self._blocked) == n
         self.emitter.emit(ActionChosen(
             cycle=self.cycle, root=-1, children=tuple(range(n)), q=tuple(scores),
             visits=tuple([1] * n), explore=tuple([0.0] * n), total=tuple(scores),
             zero=tuple(is_zero_action(a, eps) for a in actions), chosen=chosen,
-            action=action.copy(), rule=rule.value))
+            action=action.copy(), rule=rule.value,
+            immediate=tuple(scores) if checked else (),
+            blocked=tuple(self._blocked) if checked else (),
+            free_score=tuple(self._free) if checked else ()))
 
 
 class GreedyAgent(_Base):
@@ -172,6 +188,7 @@ class GreedyAgent(_Base):
 
     def decide(self, goal: Goal | None) -> Decision:
         self.cycle += 1
+        self._blocked, self._free = [], []
         b = self.config.candidates_per_decision
         if goal is None:
             return self._random_move(b)
@@ -193,6 +210,7 @@ class CEMAgent(_Base):
 
     def decide(self, goal: Goal | None) -> Decision:
         self.cycle += 1
+        self._blocked, self._free = [], []
         calls = self.config.candidates_per_decision
         rounds = self.config.cem_iterations
         pop = max(2, math.ceil(calls / rounds))
@@ -223,7 +241,8 @@ class MCTSAgent(_Base):
         super().__init__(config, **kwargs)  # type: ignore[arg-type]
         self.planner = MCTSPlanner(config.mcts, bridge=self.bridge, sampler=self.sampler,
                                    world_model=self.world_model, scorer=self.scorer, rng=self.rng,
-                                   emitter=self.emitter, render=self._render)
+                                   emitter=self.emitter, render=self._render,
+                                   collision=self.collision)
         # A world model that re-anchors on every real frame (the latent one) predicts anew
         # after each action: the kept nodes' scores must be recomputed every cycle.
         self._restless = wants_real_rgb(self.world_model)

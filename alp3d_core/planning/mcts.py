@@ -52,6 +52,7 @@ from alp3d_core.planning.selection import (
 )
 from alp3d_core.planning.tree import NO_PARENT, Tree, TreeSnapshot
 from alp3d_core.robot.bridge import KinematicBridge
+from alp3d_core.robot.obstacles import CollisionChecker
 from alp3d_core.scorers import Goal, Scorer, batch_scorer
 from alp3d_core.world_models.base import RenderBatch, WorldModel, batch_renderer
 
@@ -65,13 +66,17 @@ _node_evaluated = positional_constructor(NodeEvaluated)
 
 
 def _emit_evaluations(emitter: Emitter, nodes: list[int], frames: list[Frame],
-                      scores: list[float]) -> None:
-    """NodeEvaluated for each node, and its ImaginedFrame when a sink wants the pixels."""
+                      scores: list[float], free: list[float] | None = None) -> None:
+    """NodeEvaluated for each node, and its ImaginedFrame when a sink wants the pixels.
+    ``free``: the scorer's own scores, where an obstacle zeroed ``scores`` (E3-O)."""
     emit = emitter.emit
     wanted = emitter.imagined_frames_wanted
-    for node, frame, s in zip(nodes, frames, scores):
+    for k, (node, frame, s) in enumerate(zip(nodes, frames, scores)):
         has_pixels = wanted and frame.hw is not None
-        emit(_node_evaluated(node, float(s), has_pixels))
+        if free is not None and free[k] != s:
+            emit(_node_evaluated(node, float(s), has_pixels, True, float(free[k])))
+        else:
+            emit(_node_evaluated(node, float(s), has_pixels))
         if has_pixels:
             emit(ImaginedFrame(
                 node=node,
@@ -97,8 +102,12 @@ class MCTSPlanner:
 
     def __init__(self, config: MCTSConfig, *, bridge: KinematicBridge, sampler: CandidateSampler,
                  world_model: WorldModel, scorer: Scorer, rng: np.random.Generator,
-                 emitter: Emitter | None = None, render: RenderBatch | None = None) -> None:
+                 emitter: Emitter | None = None, render: RenderBatch | None = None,
+                 collision: CollisionChecker | None = None) -> None:
+        """``collision``: E3-O's check; a child whose motion hits an obstacle scores 0 and is
+        never expanded (the arm cannot get there)."""
         self.config, self.bridge, self.sampler = config, bridge, sampler
+        self.collision = collision if collision is not None and collision.obstacles else None
         self.world_model, self.scorer = world_model, scorer
         self._render = render or batch_renderer(world_model)  # an agent's counting renderer
         self._score = batch_scorer(scorer)
@@ -156,8 +165,15 @@ class MCTSPlanner:
         assert self.goal is not None
         frames = self._render(np.ascontiguousarray(c2ws))
         scores = list(self._score(frames, self.goal))
+        free = None
+        if self.collision is not None and len(self.tree):
+            blocked = self.tree.blocked
+            free, scores = scores, [0.0 if blocked[n] else v for n, v in zip(nodes, scores)]
+            for n, v in zip(nodes, free):
+                if blocked[n]:
+                    self.tree.free_score[n] = v
         if self.emitter is not None:
-            _emit_evaluations(self.emitter, nodes, frames, scores)
+            _emit_evaluations(self.emitter, nodes, frames, scores, free)
         return scores
 
     def _expand(self, node: int) -> int:
@@ -175,8 +191,16 @@ class MCTSPlanner:
             c2ws[k], tcps[k] = self.bridge.c2w_tcp(qs[k])
         frames = self._render(c2ws)
         scores = list(self._score(frames, self.goal))
+        free, blocked = None, None
+        if self.collision is not None:
+            blocked = self.collision.blocked(q, qs)
+            free, scores = scores, [0.0 if b else v for b, v in zip(blocked, scores)]
         depth = t.depth[node] + 1
-        first = t.add_nodes(node, depth, self.cycle, qs, actions, c2ws, tcps, scores)
+        first = t.add_nodes(node, depth, self.cycle, qs, actions, c2ws, tcps, scores, blocked)
+        if blocked is not None and free is not None:
+            for k in range(n):
+                if blocked[k]:
+                    t.free_score[first + k] = free[k]
         if self.emitter is not None:
             # These four arrays were made here and the tree keeps its own copies, so the
             # events may hold rows of them: nothing else will ever write to them.
@@ -184,19 +208,20 @@ class MCTSPlanner:
             for k in range(n):
                 emit(_node_expanded(first + k, node, depth, self.cycle, actions[k], qs[k],
                                     c2ws[k], tcps[k]))
-            _emit_evaluations(self.emitter, list(range(first, first + n)), frames, scores)
+            _emit_evaluations(self.emitter, list(range(first, first + n)), frames, scores, free)
         return first
 
     def simulate(self) -> None:
         """Run one simulation: select (UCB1), expand, evaluate, back up."""
         t = self.tree
         visits, num_children, depth, score = t.visits, t.num_children, t.depth, t.score
+        blocked = t.blocked
         select, horizon = self._select, self.config.depth
         node = t.root
         path = [node]
         while True:
             if num_children[node] == 0:
-                if depth[node] < horizon and len(t) < self.config.max_nodes:
+                if depth[node] < horizon and not blocked[node] and len(t) < self.config.max_nodes:
                     node = self._expand(node)
                     path.append(node)
                 value = score[node]
@@ -307,12 +332,26 @@ class MCTSPlanner:
             is_zero = is_zero_action(t.action[chosen], cfg.zero_action_eps)
         self._last_rule = rule
         if self.emitter is not None:
+            immediate, blocked, free = self._obstacle_columns(table.children)
             self.emitter.emit(ActionChosen(
                 cycle=self.cycle, root=t.root, children=tuple(table.children), q=tuple(table.q),
                 visits=tuple(table.visits), explore=tuple(table.explore),
                 total=tuple(table.total), zero=tuple(table.zero), chosen=chosen,
-                action=action.copy(), rule=rule.value))
+                action=action.copy(), rule=rule.value, immediate=immediate, blocked=blocked,
+                free_score=free))
         return Decision(action=action, child=chosen, rule=rule, is_zero=is_zero)
+
+    def _obstacle_columns(self, children: list[int]) -> tuple[tuple[float, ...],
+                                                              tuple[bool, ...],
+                                                              tuple[float, ...]]:
+        """ActionChosen's E3-O columns: each root child's own score, whether it is blocked,
+        and what it would score without the obstacle (all empty on E3)."""
+        if self.collision is None:
+            return (), (), ()
+        t = self.tree
+        return (tuple(float(t.score[j]) for j in children),
+                tuple(bool(t.blocked[j]) for j in children),
+                tuple(float(t.free_score.get(j, math.nan)) for j in children))
 
     # -- after the physical action ----------------------------------------------------------
     def advance(self, child: int, q_measured: F64) -> None:

@@ -62,6 +62,9 @@ class TreeRebuilder(BaseSink):
         elif isinstance(event, NodeEvaluated):
             if event.node < len(t):
                 t.score[event.node] = event.score
+                t.blocked[event.node] = event.blocked
+                if event.blocked:
+                    t.free_score[event.node] = event.free_score
         elif isinstance(event, Backups):
             for path, value in zip(event.paths, event.values):
                 t.backup(path, value)

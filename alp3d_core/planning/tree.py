@@ -43,6 +43,7 @@ class TreeSnapshot:
     action: NDArray[np.float64]  # (N, 7)
     c2w: NDArray[np.float64]  # (N, 4, 4)
     tcp: NDArray[np.float64]  # (N, 3)
+    blocked: NDArray[np.bool_]  # (N,) E3-O: the motion to the node hits an obstacle (score 0)
 
     @property
     def size(self) -> int:
@@ -67,6 +68,8 @@ class Tree:
         self.max_value: list[float] = []
         self.score: list[float] = []
         self.created_cycle: list[int] = []
+        self.blocked: list[bool] = []  # E3-O: never expanded, scored 0
+        self.free_score: dict[int, float] = {}  # E3-O: a blocked node's score without obstacles
         self._q = np.zeros((capacity, 7))
         self._action = np.zeros((capacity, 7))
         self._c2w = np.zeros((capacity, 4, 4))
@@ -108,8 +111,9 @@ class Tree:
         return self._tcp[: len(self)]
 
     def add_nodes(self, parent: int, depth: int, cycle: int, qs: F64, actions: F64, c2ws: F64,
-                  tcps: F64, scores: list[float]) -> int:
-        """Append len(qs) sibling nodes under ``parent``; returns the first new id."""
+                  tcps: F64, scores: list[float], blocked: list[bool] | None = None) -> int:
+        """Append len(qs) sibling nodes under ``parent``; returns the first new id.
+        ``blocked``: which of them an obstacle blocks (none by default)."""
         first = len(self)
         n = len(qs)
         self._grow(first + n)
@@ -126,6 +130,7 @@ class Tree:
         self.max_value.extend([-np.inf] * n)
         self.score.extend(scores)
         self.created_cycle.extend([cycle] * n)
+        self.blocked.extend(blocked if blocked is not None else [False] * n)
         if parent != NO_PARENT:
             self.first_child[parent] = first
             self.num_children[parent] = n
@@ -180,6 +185,8 @@ class Tree:
         candidates are drawn); ``reset_depths`` (F2) counts depths from the new root again.
         Returns the ids kept (the new root's subtree)."""
         self.root = new_root
+        self.blocked[new_root] = False  # the arm is there: whatever blocked it did not
+        self.free_score.pop(new_root, None)
         if clear_children:
             self.first_child[new_root], self.num_children[new_root] = -1, 0
         self._q[new_root], self._c2w[new_root], self._tcp[new_root] = q, c2w, tcp
@@ -233,4 +240,4 @@ class Tree:
             visits=visits, q_value=vmax if max_backup else mean, max_value=vmax,
             score=np.array(self.score, dtype=np.float64), alive=alive,
             q=self.q.copy(), action=self.action.copy(), c2w=self.c2w.copy(),
-            tcp=self.tcp.copy())
+            tcp=self.tcp.copy(), blocked=np.array(self.blocked, dtype=bool))

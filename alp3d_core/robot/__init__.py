@@ -2,8 +2,9 @@
 executes actions, offscreen rendering and the kinematic bridge (q -> c2w, TCP)."""
 
 from alp3d_core.robot.bridge import KinematicBridge
+from alp3d_core.robot.obstacles import CollisionChecker, Obstacle
 from alp3d_core.robot.scene import LABELS, TARGET_RGBA, E3Scene, build_scene
 from alp3d_core.robot.simulator import CAMERAS, Execution, Simulator
 
-__all__ = ["CAMERAS", "LABELS", "TARGET_RGBA", "E3Scene", "Execution", "KinematicBridge",
-           "Simulator", "build_scene"]
+__all__ = ["CAMERAS", "LABELS", "TARGET_RGBA", "CollisionChecker", "E3Scene", "Execution",
+           "KinematicBridge", "Obstacle", "Simulator", "build_scene"]

@@ -8,6 +8,9 @@ floor). Additions, all named:
 * ``target_A/B/C``: mocap bodies carrying red, green and blue spheres, moved per episode.
 * ``imagined_eye``: a mocap body with a camera of the wrist camera's intrinsics; the MuJoCo
   world model puts it at any queried c2w (its body frame *is* the camera frame).
+* ``obstacle_0..``: E3-O only (``SceneConfig.obstacles`` slots), mocap bodies carrying a thin
+  cylinder (a plate) that the arm collides with; parked out of sight until an episode places
+  and sizes them (:mod:`alp3d_core.robot.obstacles`).
 """
 
 from __future__ import annotations
@@ -26,10 +29,15 @@ from alp3d_core.frames import SEG_LABELS
 from alp3d_core.geometry import lookat_xyaxes, pose
 from alp3d_core.robot.assets import panda_dir
 
-__all__ = ["ARM_JOINTS", "HIDDEN_GROUP", "LABELS", "TARGET_RGBA", "E3Scene", "build_scene"]
+__all__ = ["ARM_JOINTS", "HIDDEN_GROUP", "LABELS", "OBSTACLE_MARGIN_M", "OBSTACLE_PARK",
+           "OBSTACLE_RGBA",
+           "TARGET_RGBA", "E3Scene", "build_scene"]
 
 LABELS = ("A", "B", "C")
 TARGET_RGBA = {"A": (0.9, 0.1, 0.1, 1.0), "B": (0.1, 0.8, 0.2, 1.0), "C": (0.15, 0.3, 0.95, 1.0)}
+OBSTACLE_RGBA = (0.93, 0.6, 0.12, 1.0)  # amber: apart from the targets' red, green and blue
+OBSTACLE_PARK = (0.0, 0.0, -10.0)  # where an unused obstacle slot waits, far below the floor
+OBSTACLE_MARGIN_M = 0.005  # plates push back from this distance (physics and the check alike)
 ARM_JOINTS = tuple(f"joint{i}" for i in range(1, 8))
 HIDDEN_GROUP = 5  # geoms moved here are drawn by no renderer (occlusion)
 _ARM_BODIES = ("link1", "link2", "link3", "link4", "link5", "link6", "link7", "hand",
@@ -60,6 +68,8 @@ class E3Scene:
     eye_cam: int
     target_mocap: dict[str, int]
     target_geom: dict[str, int]
+    obstacle_mocap: tuple[int, ...]  # mocap index of each obstacle slot (E3-O)
+    obstacle_geom: tuple[int, ...]  # geom id of each obstacle slot
     T_hand_cam: NDArray[np.float64]  # (4, 4) wrist camera pose in the hand frame
     T_cam_tcp: NDArray[np.float64]  # (4, 4) TCP pose in the wrist camera frame
     T_hand_tcp: NDArray[np.float64]  # (4, 4)
@@ -94,9 +104,13 @@ class E3Scene:
         return copy.copy(self.model)
 
     def reset_model(self, model: mujoco.MjModel) -> mujoco.MjModel:
-        """Undo the per-episode edits (target geom groups) on a copy; returns it."""
+        """Undo the per-episode edits (target geom groups, obstacle sizes) on a copy."""
         for gid in self.target_geom.values():
             model.geom_group[gid] = self.model.geom_group[gid]
+        for gid in self.obstacle_geom:
+            model.geom_size[gid] = self.model.geom_size[gid]
+            model.geom_rbound[gid] = self.model.geom_rbound[gid]
+            model.geom_aabb[gid] = self.model.geom_aabb[gid]
         return model
 
     def new_data(self, model: mujoco.MjModel | None = None) -> mujoco.MjData:
@@ -146,6 +160,15 @@ def _build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
         body.add_geom(name=f"target_{label}", type=mujoco.mjtGeom.mjGEOM_SPHERE,
                       size=[cfg.target_radius_m, 0, 0], rgba=list(TARGET_RGBA[label]),
                       contype=0, conaffinity=0, group=0)
+    for k in range(cfg.obstacles):
+        body = spec.worldbody.add_body(name=f"obstacle_{k}", mocap=True, pos=list(OBSTACLE_PARK))
+        # Stiff, high-priority contact that acts from 5 mm off the surface: the arm striking
+        # a plate at speed is stopped before it sinks in (an impact at 1.5 m/s overshoots the
+        # contact's 4 ms time constant by ~6 mm; the margin absorbs that).
+        body.add_geom(name=f"obstacle_{k}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                      size=[0.05, 0.005, 0], rgba=list(OBSTACLE_RGBA), contype=1,
+                      conaffinity=1, group=0, priority=1, solref=[0.004, 1.0],
+                      solimp=[0.99, 0.999, 0.001, 0.5, 2.0], margin=OBSTACLE_MARGIN_M)
     return spec
 
 
@@ -173,6 +196,8 @@ def _build_scene(cfg: SceneConfig) -> E3Scene:
     target_geom = {lab: model.geom(f"target_{lab}").id for lab in LABELS}
     for lab, gid in target_geom.items():
         labels[gid] = SEG_LABELS[lab]
+    obstacle_geom = tuple(model.geom(f"obstacle_{k}").id for k in range(cfg.obstacles))
+    labels[list(obstacle_geom)] = SEG_LABELS["obstacle"]
     return E3Scene(
         config=cfg,
         model=model,
@@ -193,6 +218,9 @@ def _build_scene(cfg: SceneConfig) -> E3Scene:
         target_mocap={lab: int(model.body_mocapid[model.body(f"target_{lab}").id])
                       for lab in LABELS},
         target_geom=target_geom,
+        obstacle_mocap=tuple(int(model.body_mocapid[model.body(f"obstacle_{k}").id])
+                             for k in range(cfg.obstacles)),
+        obstacle_geom=obstacle_geom,
         T_hand_cam=T_hand_cam,
         T_cam_tcp=np.linalg.inv(T_hand_cam) @ T_hand_tcp,
         T_hand_tcp=T_hand_tcp,

@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from alp3d_core.frames import Frame, intrinsics
+from alp3d_core.robot.obstacles import Obstacle, place_obstacles
 from alp3d_core.robot.render import renderer_for, scene_option
 from alp3d_core.robot.scene import HIDDEN_GROUP, LABELS, E3Scene
 
@@ -35,6 +36,8 @@ class Execution:
     q_measured: F64  # (7,) measured after settling
     physics_steps: int
     settled: bool
+    contacts: int = 0  # physics checks (every 10 steps) that found the arm touching an obstacle
+    penetration_m: float = 0.0  # deepest the arm went into an obstacle during the action
 
 
 class Simulator:
@@ -50,6 +53,9 @@ class Simulator:
         self.targets: dict[str, F64] = {}
         self.place_targets(targets)
         self.occluded: set[str] = set()
+        self.obstacles: tuple[Obstacle, ...] = ()
+        self._obstacle_geoms = np.array([], dtype=np.int64)
+        place_obstacles(scene, self.model, self.data, ())
         self._ctrl_low = self.model.actuator_ctrlrange[:7, 0].copy()
         self._ctrl_high = self.model.actuator_ctrlrange[:7, 1].copy()
         self._option = scene_option(robot=scene.config.render_geoms)
@@ -61,6 +67,26 @@ class Simulator:
         for lab, p in self.targets.items():
             self.data.mocap_pos[self.scene.target_mocap[lab]] = p
         mujoco.mj_forward(self.model, self.data)
+
+    def place_obstacles(self, obstacles: tuple[Obstacle, ...]) -> None:
+        """Put E3-O's plates into the world (the arm collides with them)."""
+        self.obstacles = tuple(obstacles)
+        place_obstacles(self.scene, self.model, self.data, self.obstacles)
+        self._obstacle_geoms = np.array(self.scene.obstacle_geom[:len(obstacles)],
+                                        dtype=np.int64)
+        mujoco.mj_forward(self.model, self.data)
+
+    def obstacle_penetration(self) -> float | None:
+        """How deep (m) the arm is in an obstacle now; None when it touches none."""
+        n = self.data.ncon
+        if n == 0 or not len(self._obstacle_geoms):
+            return None
+        con = self.data.contact
+        hit = np.isin(con.geom1[:n], self._obstacle_geoms) | np.isin(con.geom2[:n],
+                                                                       self._obstacle_geoms)
+        if not hit.any():
+            return None
+        return max(0.0, -float(con.dist[:n][hit].min()))
 
     @property
     def q(self) -> F64:
@@ -80,15 +106,21 @@ class Simulator:
         self.data.ctrl[:7] = command
         dof = self.scene.dof_adr
         steps, settled, chunk = 0, False, 10
+        contacts, depth = 0, 0.0
         while steps < cfg.settle_max_steps:
             mujoco.mj_step(self.model, self.data, nstep=chunk)
             steps += chunk
+            if self.obstacles:
+                touch = self.obstacle_penetration()
+                if touch is not None:
+                    contacts += 1
+                    depth = max(depth, touch)
             speed = float(np.max(np.abs(self.data.qvel[dof])))
             if steps >= cfg.settle_min_steps and speed < cfg.settle_qvel:
                 settled = True
                 break
         mujoco.mj_forward(self.model, self.data)
-        return Execution(q_before, command, self.q, steps, settled)
+        return Execution(q_before, command, self.q, steps, settled, contacts, depth)
 
     def set_q(self, q: F64) -> None:
         """Teleport the arm to q (7,) at rest, command held there (for checks and replays)."""

@@ -10,13 +10,15 @@ here as Protocols, each checked once where a world model is taken into use:
   world position), and ``wants_real_rgb`` says whether it needs the real RGB pixels (a model
   that re-anchors on them predicts anew after every action). World models never see the
   simulator's ground truth;
-* :class:`Closable`: ``close()`` releases what the model holds (a renderer, a device).
+* :class:`Closable`: ``close()`` releases what the model holds (a renderer, a device);
+* :class:`SceneGeometry`: ``place_obstacles(obstacles)`` draws E3-O's plates, the static
+  scene geometry every agent is given alike.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -30,11 +32,13 @@ __all__ = [
     "Closable",
     "CountingRenderer",
     "Observing",
+    "SceneGeometry",
     "WorldModel",
     "batch_renderer",
     "check_world_model",
     "close_world_model",
     "observe",
+    "place_scene_obstacles",
     "render_batch",
     "wants_real_rgb",
 ]
@@ -79,6 +83,22 @@ class Closable(Protocol):
     def close(self) -> None:
         """Release it."""
         ...
+
+
+@runtime_checkable
+class SceneGeometry(Protocol):
+    """A world model that draws known static scene geometry (E3-O's plates)."""
+
+    def place_obstacles(self, obstacles: tuple[Any, ...]) -> None:
+        """Draw these :class:`~alp3d_core.robot.obstacles.Obstacle` plates from now on."""
+        ...
+
+
+def place_scene_obstacles(world_model: WorldModel, obstacles: tuple[Any, ...]) -> None:
+    """Give a :class:`SceneGeometry` world model the episode's plates; nothing for others
+    (a model that predicts only the TCP, like the geometric oracle, has nothing to draw)."""
+    if obstacles and isinstance(world_model, SceneGeometry):
+        world_model.place_obstacles(obstacles)
 
 
 def batch_renderer(world_model: WorldModel) -> RenderBatch:

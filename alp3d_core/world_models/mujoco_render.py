@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from alp3d_core.frames import Frame, intrinsics
 from alp3d_core.geometry import mat_to_quat
+from alp3d_core.robot.obstacles import Obstacle, place_obstacles
 from alp3d_core.robot.render import renderer_for, scene_option
 from alp3d_core.robot.scene import HIDDEN_GROUP, LABELS, E3Scene
 
@@ -31,7 +32,7 @@ class MuJoCoWorldModel:
     def __init__(self, scene: E3Scene, *, hw: tuple[int, int] | None = None,
                  rgb: bool = True, depth: bool = True, segmentation: bool = True) -> None:
         self.scene = scene
-        self.model = scene.copy_model()
+        self.model = scene.reset_model(scene.copy_model())
         self.data = scene.new_data(self.model)
         h, w = hw or scene.config.planning_hw
         self.hw = (h, w)
@@ -52,6 +53,10 @@ class MuJoCoWorldModel:
                 self.model.geom_group[gid] = 0
             else:
                 self.model.geom_group[gid] = HIDDEN_GROUP
+
+    def place_obstacles(self, obstacles: tuple[Obstacle, ...]) -> None:
+        """E3-O: draw the episode's plates (static scene geometry, known to every agent)."""
+        place_obstacles(self.scene, self.model, self.data, tuple(obstacles))
 
     wants_real_rgb = False  # explicit geometry: the belief keeps it anchored, not pixels
 

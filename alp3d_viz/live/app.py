@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import viser
 
-from alp3d_core.config import AgentConfig, check_run
+from alp3d_core.config import AgentConfig, SceneConfig, check_run
 from alp3d_core.errors import Alp3dError
 from alp3d_core.planning import TreeSnapshot
 from alp3d_core.robot import E3Scene, build_scene
@@ -56,18 +56,19 @@ class LiveApp:
                  seed: int = 0, episode: int = 0, results: str | None = None,
                  speed: float = 1.0, start_playing: bool = True, first_cycle: bool = False,
                  detailed_robot: bool = False, session: Session | None = None,
-                 token: str | None = None) -> None:
+                 token: str | None = None, scene_config: SceneConfig | None = None) -> None:
         """``session``: drive this session (e.g. a recording) instead of a live planner.
         ``token``: only clients that connect with it may change anything (see ``access``).
         ``first_cycle``: run one planning cycle, then pause (the default of ``alp3d live``),
         so the first view has a tree to look at. ``detailed_robot``: the arm's visual meshes
-        (needs a GPU in the browser; the default collision meshes stay fluid without one)."""
+        (needs a GPU in the browser; the default collision meshes stay fluid without one).
+        ``scene_config``: the task's scene (E3 by default, E3-O with obstacles)."""
         self.failures: list[dict[str, Any]] = []
         self.failure_configs: dict[str, AgentConfig] = {}
         if results is not None:
             self.failures, self.failure_configs = load_failures(results)
         check_port_free(host, port)
-        self.scene: E3Scene = build_scene()
+        self.scene: E3Scene = build_scene(scene_config)
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
         self.server.gui.configure_theme(control_width="large", dark_mode=False)
         self.server.scene.set_up_direction("+z")
@@ -84,7 +85,7 @@ class LiveApp:
         self.recorded = session is not None
         if session is None:
             session = PlannerSession(config, seed=seed, episode=episode, sinks=[self.view],
-                                     on_point=self._wake.set)
+                                     on_point=self._wake.set, scene_config=scene_config)
         else:
             session.attach(self.view, reset=self.view.reset)
         self.session: Session = session

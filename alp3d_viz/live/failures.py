@@ -6,10 +6,10 @@ import json
 from pathlib import Path
 from typing import Any
 
-from alp3d_core.config import AgentConfig, config_from_dict
+from alp3d_core.config import AgentConfig, SceneConfig, config_from_dict
 from alp3d_core.errors import Alp3dError
 
-__all__ = ["failure_label", "load_failures"]
+__all__ = ["failure_label", "load_failures", "results_scene"]
 
 
 def load_failures(path: str | Path) -> tuple[list[dict[str, Any]], dict[str, AgentConfig]]:
@@ -41,6 +41,16 @@ def load_failures(path: str | Path) -> tuple[list[dict[str, Any]], dict[str, Age
             raise Alp3dError(f"{what}; the settings of {v!r} are not an object")
         configs[v] = config_from_dict(AgentConfig, c)
     return list(failures), configs
+
+
+def results_scene(path: str | Path) -> SceneConfig:
+    """The scene an E3 results file ran on (E3-O's has obstacle slots), so that its failures
+    replay on the same task; E3's scene for files that do not say."""
+    load_failures(path)  # the same one-line refusal for anything that is not a results file
+    scene = json.loads(Path(path).read_text()).get("config", {}).get("scene")
+    if not isinstance(scene, dict):
+        return SceneConfig()
+    return config_from_dict(SceneConfig, scene)
 
 
 def failure_label(i: int, f: dict[str, Any]) -> str:

@@ -46,7 +46,8 @@ class Readouts:
         """The Why and E3 tabs."""
         if ep.last_choice is not None:
             self.why_md.content = why_markdown(ep.last_choice)
-        self.steps_md.content = steps_markdown(ep.steps)
+        plates = [int(o[8]) for o in ep.obstacles] if ep.obstacles else None
+        self.steps_md.content = steps_markdown(ep.steps, plates)
         table = self.view.step_success_table()
         if table and table != self._chart_rows:
             self._chart_rows = table

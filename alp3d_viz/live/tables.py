@@ -8,32 +8,49 @@ from collections.abc import Sequence
 from alp3d_core.e3.protocol import STEPS, is_memory_step, step_goal_text
 from alp3d_core.events import ActionChosen, StepEnded
 from alp3d_core.planning import TreeSnapshot, rule_text
+from alp3d_viz.plates import blocked_note
 from alp3d_viz.session import SessionStatus
 
 __all__ = ["rule_text", "status_text", "steps_markdown", "stop_reason", "why_markdown"]
 
 
 def why_markdown(choice: ActionChosen) -> str:
-    """The root's children with Q, visits, exploration and total, the winner marked."""
-    rows = ["| child | Q | visits | explore | total | |", "|---|---|---|---|---|---|"]
+    """The root's children with Q, visits, exploration and total, the winner marked; on
+    E3-O also each child's own score and whether an obstacle blocks it, and a sentence when
+    the best immediate candidate was blocked."""
+    e3o = len(choice.blocked) == len(choice.children) > 0
+    head = "| child | Q | visits | explore | total |" + (" own score | blocked |" if e3o else "")
+    rows = [head + " |", "|---" * (head.count("|") - 1) + "|---|"]
     for k, node in enumerate(choice.children):
         mark = "**chosen**" if node == choice.chosen else ""
         if choice.zero and choice.zero[k]:
             mark += " (zero action)"
+        extra = ""
+        if e3o:
+            extra = (f" {choice.immediate[k]:.5f} | "
+                     + (f"BLOCKED (free: {choice.free_score[k]:.5f}) |" if choice.blocked[k]
+                        else " |"))
         rows.append(f"| {node} | {choice.q[k]:.5f} | {choice.visits[k]} | "
-                    f"{choice.explore[k]:.5f} | {choice.total[k]:.5f} | {mark} |")
-    return f"**Cycle {choice.cycle}**: rule: {rule_text(choice.rule)}\n\n" + "\n".join(rows)
+                    f"{choice.explore[k]:.5f} | {choice.total[k]:.5f} |{extra} {mark} |")
+    note = f"\n\n{blocked_note(choice)}" if e3o and blocked_note(choice) else ""
+    return (f"**Cycle {choice.cycle}**: rule: {rule_text(choice.rule)}{note}\n\n"
+            + "\n".join(rows))
 
 
-def steps_markdown(steps: Sequence[StepEnded]) -> str:
-    """One row per finished E3 step: goal, memory, success, distances, actions."""
-    rows = ["| step | goal | memory | success | final (cm) | min (cm) | actions |",
-            "|---|---|---|---|---|---|---|"]
+def steps_markdown(steps: Sequence[StepEnded], plates: Sequence[int] | None = None) -> str:
+    """One row per finished E3 step: goal, memory, success, distances, actions; on E3-O
+    (``plates``: the steps that have a plate) whether a plate blocks it and the contacts."""
+    head = "| step | goal | memory | success | final (cm) | min (cm) | actions |"
+    if plates is not None:
+        head += " plate | contacts |"
+    rows = [head, "|---" * (head.count("|") - 1) + "|"]
     for s in steps:
+        extra = "" if plates is None else (
+            f" {'yes' if s.step in plates else ''} | {s.contacts or ''} |")
         rows.append(f"| {s.step} | {step_goal_text(s.step)} | "
                     f"{'yes' if is_memory_step(s.step) else ''} | "
                     f"{'yes' if s.success else 'FAILED'} | {s.final_distance_m * 100:.1f} | "
-                    f"{s.min_distance_m * 100:.1f} | {s.actions} |")
+                    f"{s.min_distance_m * 100:.1f} | {s.actions} |{extra}")
     return "\n".join(rows)
 
 

@@ -9,6 +9,8 @@ What is drawn (all under ``/tree``):
   nodes the root moved past. A node never moves, so a chunk whose nodes are the same sends
   its colours alone;
 * the nodes created in the current cycle as small white points on top (only they are sent);
+* E3-O: nodes whose motion hits an obstacle as red diamonds (they score 0 and are never
+  expanded);
 * a *focus* layer of larger points: the most-visited and the highest-Q nodes (at most
   :data:`FOCUS` each), so the busy and the promising regions stand out among thousands;
 * edges only where they carry meaning: the principal variation (white), the chosen action
@@ -33,7 +35,7 @@ import viser
 from numpy.typing import NDArray
 
 from alp3d_core.planning import TreeSnapshot
-from alp3d_viz.colors import GOLD, q_colors
+from alp3d_viz.colors import BLOCKED, GOLD, q_colors
 
 __all__ = ["CHUNK", "EDGES", "FOCUS", "DrawStats", "TreeOptions", "TreeView", "pick_node",
            "principal_variation", "visible_nodes"]
@@ -217,6 +219,16 @@ class TreeView:
                 sent += _cloud_bytes(new.size)
         else:
             self._empty("/tree/new")
+        blocked = ids[snap.blocked[ids]]
+        if blocked.size:
+            pts = snap.tcp[blocked].astype(np.float16)
+            if not self._unchanged("/tree/blocked", pts):
+                self.server.scene.add_point_cloud(
+                    "/tree/blocked", pts, BLOCKED, point_size=POINT_M * 1.3,
+                    point_shape="diamond", precision="float16", point_shading="flat")
+                sent += _cloud_bytes(blocked.size)
+        else:
+            self._empty("/tree/blocked")
         sent += self._draw_edges(snap, ids, chosen, selected)
         return sent
 

@@ -54,6 +54,8 @@ class _Episode:
     variant: str = ""
     labels: tuple[str, ...] = ()
     targets: NDArray[np.float64] | None = None
+    obstacles: tuple[tuple[float, ...], ...] = ()  # E3-O plates (Obstacle.row() each)
+    contacts: int = 0  # E3-O: physics checks in the episode that found a plate touched
     step: int = 0
     goal_label: str = ""
     goal_true: NDArray[np.float64] | None = None
@@ -153,7 +155,7 @@ class ViewState:
             if isinstance(event, EpisodeStarted):
                 self.ep = _Episode(seed=event.seed, episode=event.episode,
                                    variant=event.variant, labels=event.labels,
-                                   targets=event.targets,
+                                   targets=event.targets, obstacles=event.obstacles,
                                    key=(event.seed, event.episode, event.config_json))
                 self.imagined.clear()
             elif isinstance(event, StepStarted):
@@ -163,6 +165,7 @@ class ViewState:
                 ep.anchor_c2w, ep.q_measured = event.c2w_after, event.q_measured
                 ep.trajectory.append((event.tcp, ep.step, ep.memory_required))
                 ep.actions = event.action_index
+                ep.contacts += event.contacts
             elif isinstance(event, RealFrame):
                 self.frames[event.camera] = event
                 self._last_frame_t = time.monotonic()

@@ -17,6 +17,7 @@ from alp3d_core.geometry import mat_to_quat
 from alp3d_core.robot import TARGET_RGBA, E3Scene
 from alp3d_viz.colors import GOLD
 from alp3d_viz.live.robot_view import LiveRobot
+from alp3d_viz.plates import PLATE_RGB, plate_mesh
 
 __all__ = ["WorldView"]
 
@@ -108,6 +109,13 @@ class WorldView:
                                  opacity=0.25 if occluded else 1.0)
                 sc.add_label(f"/targets/{lab}/label", f"{lab} (occluded)" if occluded else lab,
                              position=(0.0, 0.0, 0.035))
+        if self._changed("/obstacles", ep.obstacles):
+            if ep.obstacles:
+                vertices, faces = plate_mesh(ep.obstacles)
+                sc.add_mesh_simple("/obstacles", vertices, faces, color=PLATE_RGB,
+                                   side="double", flat_shading=True)
+            else:
+                sc.add_frame("/obstacles", show_axes=False)
         for lab, pos in ep.remembered.items():
             name = f"/memory/{lab}"
             if self._changed(name, pos):

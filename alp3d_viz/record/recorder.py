@@ -11,7 +11,7 @@ from pathlib import Path
 import rerun as rr
 from tqdm import tqdm
 
-from alp3d_core.config import AgentConfig
+from alp3d_core.config import AgentConfig, SceneConfig
 from alp3d_core.e3 import STEPS, EpisodeResult, EpisodeRunner
 from alp3d_core.errors import Alp3dError
 from alp3d_core.files import partial_path
@@ -22,7 +22,8 @@ __all__ = ["record_episodes", "rerun_binary", "web_viewer_url"]
 
 def record_episodes(config: AgentConfig, *, seed: int, episodes: list[int], out: Path,
                     frames: bool = True, imagined_every: int = 1, lossless: bool = False,
-                    progress: bool = True) -> list[EpisodeResult]:
+                    progress: bool = True,
+                    scene_config: SceneConfig | None = None) -> list[EpisodeResult]:
     """Run and record episodes into one .rrd; returns their results. Interrupted runs keep
     every complete step (the sink flushes at each step end); a run that completes no step
     leaves an existing ``out`` as it was."""
@@ -41,7 +42,7 @@ def record_episodes(config: AgentConfig, *, seed: int, episodes: list[int], out:
     try:
         for ep in episodes:
             bar.set_description(f"{config.variant} seed {seed} episode {ep}")
-            runner = EpisodeRunner(config, seed, ep, sinks=[sink])
+            runner = EpisodeRunner(config, seed, ep, sinks=[sink], scene_config=scene_config)
             gen = runner.iter_episode(fine=False)
             while True:
                 try:

@@ -6,6 +6,7 @@ global one). Entity layout::
     world/robot/<body>          body poses per physical action (meshes static, once)
     world/tree/{nodes,edges,chosen}   the search tree after each planning cycle
     world/targets/{true,perceived,remembered}   targets as known to the world / the agent
+    world/obstacles             E3-O's plates (a mesh per episode; cleared on E3)
     world/goal, world/tcp_path  the step's goal and the TCP trajectory
     world/anchor                the c2w anchor (transform + pinhole + real wrist frame)
     cameras/workspace           the workspace camera's real frame
@@ -56,6 +57,7 @@ from alp3d_core.events import (
 )
 from alp3d_core.planning import TreeRebuilder, rule_text
 from alp3d_core.robot import TARGET_RGBA, E3Scene, build_scene
+from alp3d_viz.plates import PLATE_RGB, blocked_note, plate_mesh
 from alp3d_viz.record.codec import FORMAT, encode_event, jpeg
 from alp3d_viz.record.scene_log import (
     blueprint,
@@ -84,8 +86,9 @@ def decision_text(e: ActionChosen) -> str:
               else f"node {e.chosen}")
     best_other = max((q for j, q in enumerate(e.q) if j != k and not math.isnan(q)),
                      default=math.nan)
+    note = blocked_note(e).replace("**", "")
     return (f"cycle {e.cycle}: {rule_text(e.rule)} -> {chosen} of {len(e.children)} "
-            f"children; best other Q {best_other:.4f}")
+            f"children; best other Q {best_other:.4f}" + (f". {note}" if note else ""))
 
 
 class RerunSink(BaseSink):
@@ -162,9 +165,17 @@ class RerunSink(BaseSink):
         rec.log("world/targets/true", rr.Points3D(
             event.targets, radii=self._scene.config.target_radius_m,
             colors=[rgb255(TARGET_RGBA[k]) for k in event.labels], labels=list(event.labels)))
+        if event.obstacles:
+            vertices, faces = plate_mesh(event.obstacles)
+            rec.log("world/obstacles", rr.Mesh3D(vertex_positions=vertices,
+                                                 triangle_indices=faces,
+                                                 albedo_factor=[*PLATE_RGB, 255]))
+        else:
+            rec.log("world/obstacles", rr.Clear(recursive=False))
         self._path = []
+        plates = f", {len(event.obstacles)} plates" if event.obstacles else ""
         rec.log("log", rr.TextLog(f"episode {event.episode} (seed {event.seed}, "
-                                  f"{event.variant})", level=rr.TextLogLevel.INFO))
+                                  f"{event.variant}{plates})", level=rr.TextLogLevel.INFO))
 
     def _step_started(self, event: StepStarted) -> None:
         rec = self.rec

@@ -12,7 +12,7 @@ from alp3d_core.events import ActionChosen
 from alp3d_core.planning import TreeSnapshot
 from alp3d_core.robot import E3Scene
 from alp3d_core.robot.meshes import ARM_BODIES, body_collision_meshes, vertex_normals
-from alp3d_viz.colors import GOLD, q_colors
+from alp3d_viz.colors import BLOCKED, GOLD, q_colors
 from alp3d_viz.framing import frame_camera
 
 __all__ = ["blueprint", "log_body_poses", "log_robot_meshes", "log_tree", "rgb255"]
@@ -83,8 +83,10 @@ def log_tree(rec: rr.RecordingStream, snap: TreeSnapshot, choice: ActionChosen |
     q = snap.q_value[ids]
     finite = q[np.isfinite(q)]
     lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+    colors = q_colors(q, lo, hi)
+    colors[snap.blocked[ids]] = BLOCKED  # E3-O: an obstacle blocks the motion to these
     rec.log("world/tree/nodes", rr.Points3D(
-        snap.tcp[ids], colors=q_colors(q, lo, hi),
+        snap.tcp[ids], colors=colors,
         radii=(0.004 + 0.002 * np.log1p(snap.visits[ids])).astype(np.float32),
         labels=[str(i) for i in ids]))
     kids = ids[snap.parent[ids] >= 0]

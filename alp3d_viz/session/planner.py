@@ -14,7 +14,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from alp3d_core.config import AgentConfig, MCTSConfig
+from alp3d_core.config import AgentConfig, MCTSConfig, SceneConfig
 from alp3d_core.e3 import EpisodeResult, EpisodeRunner
 from alp3d_core.events import EventSink
 from alp3d_core.planning import TreeSnapshot
@@ -72,13 +72,16 @@ class PlannerSession(Waitable):
     def __init__(self, config: AgentConfig, *, seed: int = 0, episode: int = 0,
                  sinks: Sequence[EventSink] = (), auto_next_episode: bool = True,
                  on_episode_end: Callable[[EpisodeResult], None] | None = None,
-                 on_point: Callable[[], None] | None = None) -> None:
-        """``on_point`` is called (worker thread) whenever a pause point other than a
+                 on_point: Callable[[], None] | None = None,
+                 scene_config: SceneConfig | None = None) -> None:
+        """``scene_config``: the task's scene (E3 by default; E3-O has obstacle slots).
+        ``on_point`` is called (worker thread) whenever a pause point other than a
         simulation is reached, its snapshot and counters already published: a UI redraws
         then instead of at its next tick."""
         self._lock = threading.RLock()
         self._wake = threading.Condition(self._lock)
         self._config = config
+        self.scene_config = scene_config
         self._pending_mcts: MCTSConfig | None = None
         self._sinks = list(sinks)
         self.seed, self.episode = seed, episode
@@ -208,7 +211,8 @@ class PlannerSession(Waitable):
         self._count.new_episode()
         self._snapshot = None
         self._snapshot_serial += 1
-        return EpisodeRunner(cfg, self.seed, self.episode, sinks=self._sinks)
+        return EpisodeRunner(cfg, self.seed, self.episode, sinks=self._sinks,
+                             scene_config=self.scene_config)
 
     def _publish(self, runner: EpisodeRunner) -> None:
         snap = runner.tree_snapshot()
