@@ -11,7 +11,7 @@ __all__ = ["BLOCKED", "GOLD", "UNVISITED", "legend_html", "q_colors"]
 
 GOLD = (245, 158, 11)
 UNVISITED = (150, 150, 150)
-BLOCKED = (215, 25, 60)  # E3-O: nodes whose motion an obstacle blocks
+BLOCKED = (220, 40, 220)  # E3-O: blocked nodes (magenta: no target or plate has it)
 
 
 @functools.lru_cache(maxsize=1)

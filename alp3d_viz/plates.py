@@ -63,7 +63,7 @@ def blocked_note(choice: ActionChosen) -> str:
     out = (f"The best immediate candidate, **{kids[best]}** (own score {free[best]:.4f} without "
            "the plate), is **blocked** by an obstacle: it scores 0.")
     if choice.chosen not in kids:
-        return out + " No candidate was chosen."
+        return out + " No candidate was chosen: the arm holds and new ones are drawn."
     c = kids.index(choice.chosen)
     clear = [k for k in range(len(kids)) if not choice.blocked[k]]
     if not clear:

@@ -157,3 +157,33 @@ def test_results_file_names_the_task_and_the_plates() -> None:
     plain = run_e3(configs, seeds=[seed], episodes=1)
     assert plain["config"]["task"] == "e3"
     assert "obstacles" not in plain["variants"]["3d-alp"]
+
+
+def test_a_recording_keeps_the_plates_and_the_blocked_nodes(tmp_path: object) -> None:
+    from alp3d_core.events import EpisodeStarted  # noqa: PLC0415 - with the viz below
+    from alp3d_core.planning.replay import TreeRebuilder  # noqa: PLC0415
+    from alp3d_viz.record.recorder import record_episodes  # noqa: PLC0415 - the viz extra
+    from alp3d_viz.record.rrd_io import read_events  # noqa: PLC0415
+
+    seed, ep = _episode_with_plates()
+    out = tmp_path / "e3o.rrd"  # type: ignore[operator]
+    cfg = dataclasses.replace(AgentConfig(), actions_per_step=2)
+    record_episodes(cfg, seed=seed, episodes=[ep], out=out, frames=False, imagined_every=0,
+                    progress=False, scene_config=SCENE)
+    events = read_events(out)
+    started = next(e for e in events if isinstance(e, EpisodeStarted))
+    live = EpisodeRunner(cfg, seed, ep, scene_config=SCENE)
+    assert started.obstacles == tuple(o.row() for o in live.obstacles)
+    rebuilt = TreeRebuilder()
+    blocked_seen = 0
+    for e in events:
+        rebuilt.handle(e)
+        if isinstance(e, NodeEvaluated) and e.blocked:
+            blocked_seen += 1
+    snap = rebuilt.snapshot()
+    assert snap is not None
+    for step, label, memory in STEPS:  # the same episode, unrecorded
+        live.run_step(step, label, memory)
+    mine = live.tree_snapshot()
+    assert mine is not None and blocked_seen > 0
+    assert np.array_equal(mine.blocked, snap.blocked)

@@ -16,25 +16,26 @@ __all__ = ["rule_text", "status_text", "steps_markdown", "stop_reason", "why_mar
 
 def why_markdown(choice: ActionChosen) -> str:
     """The root's children with Q, visits, exploration and total, the winner marked; on
-    E3-O also each child's own score and whether an obstacle blocks it, and a sentence when
-    the best immediate candidate was blocked."""
+    E3-O each child's own score instead of the exploration term (total = Q + exploration),
+    which children an obstacle blocks, and a sentence when it blocked the best one."""
     e3o = len(choice.blocked) == len(choice.children) > 0
-    head = "| child | Q | visits | explore | total |" + (" own score | blocked |" if e3o else "")
-    rows = [head + " |", "|---" * (head.count("|") - 1) + "|---|"]
+    rows = (["| child | Q | visits | total | own score | |", "|---|---|---|---|---|---|"] if e3o
+            else ["| child | Q | visits | explore | total | |", "|---|---|---|---|---|---|"])
     for k, node in enumerate(choice.children):
         mark = "**chosen**" if node == choice.chosen else ""
         if choice.zero and choice.zero[k]:
             mark += " (zero action)"
-        extra = ""
         if e3o:
-            extra = (f" {choice.immediate[k]:.5f} | "
-                     + (f"BLOCKED (free: {choice.free_score[k]:.5f}) |" if choice.blocked[k]
-                        else " |"))
-        rows.append(f"| {node} | {choice.q[k]:.5f} | {choice.visits[k]} | "
-                    f"{choice.explore[k]:.5f} | {choice.total[k]:.5f} |{extra} {mark} |")
-    note = f"\n\n{blocked_note(choice)}" if e3o and blocked_note(choice) else ""
-    return (f"**Cycle {choice.cycle}**: rule: {rule_text(choice.rule)}{note}\n\n"
-            + "\n".join(rows))
+            if choice.blocked[k]:
+                mark += f" BLOCKED (free: {choice.free_score[k]:.4f})"
+            rows.append(f"| {node} | {choice.q[k]:.5f} | {choice.visits[k]} | "
+                        f"{choice.total[k]:.5f} | {choice.immediate[k]:.5f} | {mark} |")
+        else:
+            rows.append(f"| {node} | {choice.q[k]:.5f} | {choice.visits[k]} | "
+                        f"{choice.explore[k]:.5f} | {choice.total[k]:.5f} | {mark} |")
+    note = blocked_note(choice) if e3o else ""
+    return (f"**Cycle {choice.cycle}**: rule: {rule_text(choice.rule)}"
+            + (f"\n\n{note}" if note else "") + "\n\n" + "\n".join(rows))
 
 
 def steps_markdown(steps: Sequence[StepEnded], plates: Sequence[int] | None = None) -> str:

@@ -224,7 +224,7 @@ class TreeView:
             pts = snap.tcp[blocked].astype(np.float16)
             if not self._unchanged("/tree/blocked", pts):
                 self.server.scene.add_point_cloud(
-                    "/tree/blocked", pts, BLOCKED, point_size=POINT_M * 1.3,
+                    "/tree/blocked", pts, BLOCKED, point_size=POINT_M * 2.2,
                     point_shape="diamond", precision="float16", point_shading="flat")
                 sent += _cloud_bytes(blocked.size)
         else:
