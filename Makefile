@@ -11,7 +11,7 @@ $(STAMP): pyproject.toml scripts/system-deps.sh
 	./scripts/system-deps.sh
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --disable-pip-version-check --upgrade pip
-	$(BIN)/pip install --quiet --disable-pip-version-check -e '.[viz,dev,latent]'
+	$(BIN)/pip install --quiet --disable-pip-version-check -e '.[viz,dev,latent,cluster]'
 	$(BIN)/python -c "from alp3d_core.robot.assets import panda_dir; print('Panda model:', panda_dir())"
 	touch $(STAMP)
 

@@ -8,11 +8,10 @@ import dataclasses
 import math
 import os
 from pathlib import Path
-from typing import Any
 
 from alp3d_core.config import AgentConfig, SceneConfig
 from alp3d_core.e3.obstacles import TASKS, task_scene
-from alp3d_core.e3.presets import ADDITIONS, preset, with_additions
+from alp3d_core.e3.presets import ADDITIONS, SETTINGS, apply_settings, preset, with_additions
 from alp3d_core.errors import Alp3dError
 
 __all__ = [
@@ -147,33 +146,16 @@ def add_agent_arguments(p: argparse.ArgumentParser) -> None:
 def agent_config_from_args(a: argparse.Namespace, variant: str | None = None) -> AgentConfig:
     """The preset, overridden by whatever flags were given (validated by the configs)."""
     cfg = preset(a.preset)
-    mcts: dict[str, Any] = {}
-    for flag, name in (("depth", "depth"), ("branching", "branching"), ("c", "c"),
-                       ("sims", "budget_sims"), ("seconds", "budget_seconds"),
-                       ("f1", "f1_max_q"), ("f2", "f2_reset_depths"), ("f3", "f3_max_backup"),
-                       ("f4", "f4_small_c")):
-        if getattr(a, flag, None) is not None:
-            mcts[name] = getattr(a, flag)
-    sampler: dict[str, Any] = {}
-    for flag, name in (("sampler", "kind"), ("sigma", "sigma_rad"),
-                       ("action_scale", "max_step_rad")):
-        if getattr(a, flag, None) is not None:
-            sampler[name] = getattr(a, flag)
-    top: dict[str, Any] = {}
-    for flag, name in (("scorer", "scorer"), ("world_model", "world_model"),
-                       ("threshold", "threshold_m"), ("actions_per_step", "actions_per_step"),
-                       ("stop_radius", "stop_radius_m")):
-        if getattr(a, flag, None) is not None:
-            top[name] = getattr(a, flag)
+    values = {name: getattr(a, name) for name in SETTINGS if name != "candidates"
+              and getattr(a, name, None) is not None}
     candidates = getattr(a, "candidates", None)
     if candidates is not None:
-        top["candidates"] = int(candidates) if candidates.strip().isdigit() else candidates
+        values["candidates"] = int(candidates) if candidates.strip().isdigit() else candidates
     if variant is not None:
-        top["variant"] = variant
+        cfg = dataclasses.replace(cfg, variant=variant)
     cfg = with_additions(cfg, on=_names(getattr(a, "additions_on", None), "--with"),
                          off=_names(getattr(a, "additions_off", None), "--without"))
-    return dataclasses.replace(cfg, mcts=dataclasses.replace(cfg.mcts, **mcts),
-                               sampler=dataclasses.replace(cfg.sampler, **sampler), **top)
+    return apply_settings(cfg, values)
 
 
 def scene_config_from_args(a: argparse.Namespace, default: SceneConfig | None = None

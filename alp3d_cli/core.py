@@ -6,7 +6,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import os
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -23,6 +22,13 @@ from alp3d_cli.args import (
     int_list,
     scene_config_from_args,
     writable_path,
+)
+from alp3d_cli.batch import (
+    add_executor_arguments,
+    executor_from_args,
+    register_sweep,
+    variants_arg,
+    workers_arg,
 )
 from alp3d_core.config import VARIANTS
 from alp3d_core.e3.benchmark import run_e3, variant_configs
@@ -58,11 +64,7 @@ def _cmd_verify(a: argparse.Namespace) -> int:
 
 
 def _cmd_e3(a: argparse.Namespace) -> int:
-    variants = [v.strip() for v in a.variants.split(",") if v.strip()]
-    unknown = [v for v in variants if v not in VARIANTS]
-    if unknown or not variants:
-        raise UsageError(f"--variants: unknown {', '.join(map(repr, unknown)) or 'empty list'}; "
-                         f"choose from {', '.join(VARIANTS)}")
+    variants = variants_arg(a.variants)
     if a.match_compute is not None:
         if a.match_compute not in VARIANTS:
             raise UsageError(f"--match-compute: unknown variant {a.match_compute!r}; choose "
@@ -72,10 +74,8 @@ def _cmd_e3(a: argparse.Namespace) -> int:
     seeds = int_list(a.seeds, "seeds")
     if a.episodes < 1:
         raise UsageError(f"--episodes must be a positive integer, got {a.episodes}")
-    cap = a.workers_max or os.cpu_count() or 1
-    if a.workers > cap:
-        raise UsageError(f"--workers {a.workers} is more than {cap} (the CPU count); a worker "
-                         "per CPU is the fastest; --workers-max N allows more")
+    workers = workers_arg(a)
+    executor = executor_from_args(a, chunksize=len(variants))
     out = writable_path(a.out, "--out")
     plot = writable_path(a.plot, "--plot")
     if plot is not None and plot.suffix.lower() not in (".png", ".pdf", ".svg"):
@@ -92,9 +92,9 @@ def _cmd_e3(a: argparse.Namespace) -> int:
         bar.update(done - bar.n)
 
     try:
-        doc = run_e3(configs, seeds=seeds, episodes=a.episodes, workers=a.workers,
+        doc = run_e3(configs, seeds=seeds, episodes=a.episodes, workers=workers,
                      preset=a.preset, match_compute=a.match_compute, progress=progress,
-                     scene_config=scene)
+                     scene_config=scene, executor=executor)
     finally:
         bar.close()
     print(e3_table(doc))
@@ -167,9 +167,6 @@ def register(sub: Any) -> None:
                    help=f"comma-separated, from: {', '.join(VARIANTS)}")
     e.add_argument("--seeds", default="0,1,2")
     e.add_argument("--episodes", type=count, default=30, help="episodes per seed")
-    e.add_argument("--workers", type=count, default=1, help="worker processes (at most the "
-                   "CPU count, or --workers-max)")
-    e.add_argument("--workers-max", type=count, help="allow more workers than CPUs")
     e.add_argument("--out", help="results JSON (E3.md's shape)")
     e.add_argument("--plot", help="per-step success figure (PNG)")
     e.add_argument("--match-compute", metavar="VARIANT",
@@ -177,7 +174,9 @@ def register(sub: Any) -> None:
                         "many candidates per action as VARIANT's mean world-model calls")
     e.add_argument("--quiet", action="store_true", help="no progress bar")
     add_agent_arguments(e)
+    add_executor_arguments(e)
     e.set_defaults(func=_cmd_e3)
+    register_sweep(sub)
     t = sub.add_parser("train-wm", help="train the latent world model")
     t.add_argument("--out", help="checkpoint path (default: the one shipped in the package)")
     t.add_argument("--steps", type=count)

@@ -51,9 +51,11 @@ def test_workers_equal_serial() -> None:
     configs = variant_configs(BASE, ["greedy", "mcts-d1"])
     serial = run_e3(configs, seeds=[0, 1], episodes=1, workers=1)
     parallel = run_e3(configs, seeds=[0, 1], episodes=1, workers=2)
+    assert parallel["config"]["executor"] == {"name": "local", "workers": 2}
     for doc in (serial, parallel):
         doc.pop("wall_time_s")
         doc["config"].pop("workers")
+        doc["config"].pop("executor")
     assert json.dumps(serial, sort_keys=True) == json.dumps(parallel, sort_keys=True)
 
 

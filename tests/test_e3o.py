@@ -145,7 +145,11 @@ def test_a_short_episode_never_sinks_into_a_plate() -> None:
     assert all(s.penetration_m <= 0.005 for s in result.steps)
 
 
-def test_results_file_names_the_task_and_the_plates() -> None:
+def test_results_file_names_the_task_and_the_plates(tmp_path: object) -> None:
+    import json  # noqa: PLC0415
+
+    from alp3d_viz.live.failures import load_failures, results_scene  # noqa: PLC0415 - viz
+
     seed, ep = _episode_with_plates()
     configs = variant_configs(dataclasses.replace(AgentConfig(), actions_per_step=3),
                               ["greedy-memory", "3d-alp"])
@@ -154,6 +158,11 @@ def test_results_file_names_the_task_and_the_plates() -> None:
     for s in doc["variants"].values():
         assert s["episodes"][ep]["obstacles"]
         assert "blocked_sr" in s["obstacles"] and "overall_sr" in s
+    # Its failures replay on E3-O: the debugger takes the scene from the file.
+    path = tmp_path / "e3o.json"  # type: ignore[operator]
+    path.write_text(json.dumps(doc))
+    failures, _ = load_failures(path)
+    assert failures and results_scene(path) == SCENE
     plain = run_e3(configs, seeds=[seed], episodes=1)
     assert plain["config"]["task"] == "e3"
     assert "obstacles" not in plain["variants"]["3d-alp"]

@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import multiprocessing as mp
-import os
 import time
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -24,7 +22,7 @@ from alp3d_core.e3.presets import additions_of
 from alp3d_core.e3.protocol import EXTRA_THRESHOLDS, PAPER_TABLE1
 from alp3d_core.e3.stats import mean_std, welch, wilson_interval
 from alp3d_core.errors import ConfigError, choices
-from alp3d_core.processes import die_with_parent, ignore_interrupts
+from alp3d_core.executors import Executor, LocalExecutor, TaskFailure
 
 __all__ = ["BASELINES", "DEFAULT_VARIANTS", "run_e3", "run_episodes", "summarise",
            "variant_configs"]
@@ -48,37 +46,38 @@ def _result_from_dict(variant: str, d: dict[str, Any]) -> EpisodeResult:
                          d.get("obstacles", []))
 
 
-def _init_worker() -> None:
-    os.environ.setdefault("MUJOCO_GL", "egl")
-    die_with_parent()  # a killed `alp3d e3` leaves no workers behind
-    ignore_interrupts()
-
-
 def run_episodes(configs: dict[str, AgentConfig], seeds: Sequence[int], episodes: int, *,
                  scene_config: SceneConfig, workers: int = 1,
-                 progress: Progress | None = None) -> dict[str, list[EpisodeResult]]:
-    """Run every (variant, seed, episode); results in that order for each variant."""
+                 progress: Progress | None = None, executor: Executor | None = None,
+                 errors: list[dict[str, Any]] | None = None) -> dict[str, list[EpisodeResult]]:
+    """Run every (variant, seed, episode); results in that order for each variant. On
+    ``executor`` (default: local processes, ``workers`` of them). An episode whose worker died
+    twice is left out and described in ``errors``."""
     scene_dict = config_to_dict(scene_config)
     # Episode-major order: the variants of one episode run back to back in one worker, which
     # samples that episode's targets once. Results are regrouped by variant below.
     cfg_dicts = [config_to_dict(cfg) for cfg in configs.values()]
     tasks = [(c, scene_dict, int(s), e) for s in seeds for e in range(episodes) for c in cfg_dicts]
+    runner = executor or LocalExecutor(workers, chunksize=len(cfg_dicts))
+    finished = 0
+
+    def done(_i: int, r: Any) -> None:
+        nonlocal finished
+        finished += 1
+        if progress:
+            progress(r["variant"] if isinstance(r, dict) else "error", finished, len(tasks))
+
+    raw = runner.run(_episode_task, tasks, done)
     out: dict[str, list[EpisodeResult]] = {v: [] for v in configs}
-    raw: list[dict[str, Any]] = []
-    if workers <= 1:
-        for i, t in enumerate(tasks):
-            raw.append(_episode_task(t))
-            if progress:
-                progress(raw[-1]["variant"], i + 1, len(tasks))
-    else:
-        ctx = mp.get_context("spawn")  # a forked GL context is not safe to use
-        with ctx.Pool(workers, initializer=_init_worker) as pool:
-            results = pool.imap(_episode_task, tasks, chunksize=len(cfg_dicts))
-            for i, r in enumerate(results):
-                raw.append(r)
-                if progress:
-                    progress(r["variant"], i + 1, len(tasks))
-    for r in sorted(raw, key=lambda r: (list(configs).index(r["variant"]),
+    good = []
+    for task, r in zip(tasks, raw):
+        if isinstance(r, TaskFailure):
+            if errors is not None:
+                errors.append({"variant": task[0]["variant"], "seed": task[2],
+                               "episode": task[3], "error": r.error})
+        else:
+            good.append(r)
+    for r in sorted(good, key=lambda r: (list(configs).index(r["variant"]),
                                          list(seeds).index(r["seed"]), r["episode"])):
         out[r["variant"]].append(_result_from_dict(r["variant"], r))
     return out
@@ -222,13 +221,15 @@ def _matched(configs: dict[str, AgentConfig], n: int) -> dict[str, AgentConfig]:
 
 def run_e3(configs: dict[str, AgentConfig], *, seeds: Sequence[int], episodes: int,
            scene_config: SceneConfig | None = None, workers: int = 1, preset: str = "alp3d",
-           match_compute: str | None = None,
-           progress: Progress | None = None) -> dict[str, Any]:
+           match_compute: str | None = None, progress: Progress | None = None,
+           executor: Executor | None = None) -> dict[str, Any]:
     """Run E3 and return the results document (E3.md's shape).
 
     With ``match_compute=V`` (a variant in ``configs``), V runs first, and greedy,
     greedy-memory and cem-memory then score as many candidates per decision as V made
-    world-model calls per decision, on average over the run.
+    world-model calls per decision, on average over the run. ``executor``: where episodes run
+    (default: ``workers`` local processes); an episode whose worker died twice is listed in
+    ``errors`` and left out of the statistics.
     """
     scene_config = scene_config or SceneConfig()
     thresholds = {cfg.threshold_m for cfg in configs.values()}
@@ -240,12 +241,13 @@ def run_e3(configs: dict[str, AgentConfig], *, seeds: Sequence[int], episodes: i
     total = len(configs) * len(seeds) * episodes
     t0 = time.perf_counter()
     results: dict[str, list[EpisodeResult]] = {}
+    errors: list[dict[str, Any]] = []
     matched = None
     if match_compute is not None:
         first = {match_compute: configs[match_compute]}
         results.update(run_episodes(first, seeds, episodes, scene_config=scene_config,
-                                    workers=workers, progress=progress and _offset(progress, 0,
-                                                                                   total)))
+                                    workers=workers, executor=executor, errors=errors,
+                                    progress=progress and _offset(progress, 0, total)))
         calls = _compute(results[match_compute], None)["wm_calls_per_decision"] or 1.0
         n = max(1, round(calls))
         configs = _matched(configs, n)
@@ -253,8 +255,8 @@ def run_e3(configs: dict[str, AgentConfig], *, seeds: Sequence[int], episodes: i
     rest = {v: c for v, c in configs.items() if v not in results}
     done = total - len(rest) * len(seeds) * episodes
     results.update(run_episodes(rest, seeds, episodes, scene_config=scene_config,
-                                workers=workers, progress=progress and _offset(progress, done,
-                                                                               total)))
+                                workers=workers, executor=executor, errors=errors,
+                                progress=progress and _offset(progress, done, total)))
     results = {v: results[v] for v in configs}
     wall = time.perf_counter() - t0
     variants = summarise(results, seeds, threshold, configs)
@@ -269,12 +271,14 @@ def run_e3(configs: dict[str, AgentConfig], *, seeds: Sequence[int], episodes: i
                    "scene": config_to_dict(scene_config),
                    "variants": {v: config_to_dict(c) for v, c in configs.items()},
                    "additions": {v: additions_of(c) for v, c in configs.items()},
-                   "match_compute": matched, "workers": workers},
+                   "match_compute": matched, "workers": workers,
+                   "executor": (executor or LocalExecutor(workers)).describe()},
         "threshold_m": threshold,
         "seeds": [int(s) for s in seeds],
         "episodes_per_seed": episodes,
         "variants": variants,
         "failures": failures,
+        "errors": errors,
         "paper_table1": PAPER_TABLE1,
         "wall_time_s": wall,
     }

@@ -28,7 +28,8 @@ from typing import Any
 from alp3d_core.config import AgentConfig
 from alp3d_core.errors import ConfigError, choices
 
-__all__ = ["ADDITIONS", "PRESETS", "Addition", "additions_of", "preset", "with_additions"]
+__all__ = ["ADDITIONS", "PRESETS", "SETTINGS", "Addition", "additions_of", "apply_settings",
+           "preset", "with_additions"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -97,3 +98,31 @@ def preset(name: str, variant: str | None = None) -> AgentConfig:
         raise ConfigError("preset", "name", name, choices(PRESETS))
     cfg = PRESETS[name]
     return dataclasses.replace(cfg, variant=variant) if variant else cfg
+
+
+# The planner settings a command line flag or a sweep may set, by their flag names: where
+# each lives in AgentConfig (section None: the top level).
+SETTINGS: dict[str, tuple[str | None, str]] = {
+    "depth": ("mcts", "depth"), "branching": ("mcts", "branching"), "c": ("mcts", "c"),
+    "sims": ("mcts", "budget_sims"), "seconds": ("mcts", "budget_seconds"),
+    "f1": ("mcts", "f1_max_q"), "f2": ("mcts", "f2_reset_depths"),
+    "f3": ("mcts", "f3_max_backup"), "f4": ("mcts", "f4_small_c"),
+    "sampler": ("sampler", "kind"), "sigma": ("sampler", "sigma_rad"),
+    "action_scale": ("sampler", "max_step_rad"),
+    "scorer": (None, "scorer"), "world_model": (None, "world_model"),
+    "threshold": (None, "threshold_m"), "actions_per_step": (None, "actions_per_step"),
+    "stop_radius": (None, "stop_radius_m"), "candidates": (None, "candidates"),
+}
+
+
+def apply_settings(cfg: AgentConfig, values: dict[str, Any]) -> AgentConfig:
+    """``cfg`` with the named :data:`SETTINGS` changed (validated by the configs)."""
+    parts: dict[str | None, dict[str, Any]] = {"mcts": {}, "sampler": {}, None: {}}
+    for name, value in values.items():
+        if name not in SETTINGS:
+            raise ConfigError("settings", "name", name, choices(SETTINGS))
+        section, field = SETTINGS[name]
+        parts[section][field] = value
+    return dataclasses.replace(cfg, mcts=dataclasses.replace(cfg.mcts, **parts["mcts"]),
+                               sampler=dataclasses.replace(cfg.sampler, **parts["sampler"]),
+                               **parts[None])

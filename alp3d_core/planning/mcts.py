@@ -41,9 +41,11 @@ from alp3d_core.events import (
     positional_constructor,
 )
 from alp3d_core.frames import Frame
+from alp3d_core.planning.blocking import block_kept, block_new, choice_columns, remember_free
 from alp3d_core.planning.samplers import CandidateSampler
 from alp3d_core.planning.selection import (
     Decision,
+    RootTable,
     Rule,
     choose_child,
     is_zero_action,
@@ -97,6 +99,17 @@ def _planning_ended(tree: Tree, *, cycle: int, simulations: int, nodes_new: int,
                          max_depth=max(tree.depth[i] for i in alive) - tree.depth[tree.root])
 
 
+def _action_chosen(tree: Tree, table: RootTable, cycle: int, chosen: int, action: F64,
+                   rule: Rule, obstacles: bool) -> ActionChosen:
+    """The event of a cycle's choice: the root's table, and E3-O's columns when ``obstacles``."""
+    immediate, blocked, free = choice_columns(tree, table.children, obstacles)
+    return ActionChosen(
+        cycle=cycle, root=tree.root, children=tuple(table.children), q=tuple(table.q),
+        visits=tuple(table.visits), explore=tuple(table.explore), total=tuple(table.total),
+        zero=tuple(table.zero), chosen=chosen, action=action.copy(), rule=rule.value,
+        immediate=immediate, blocked=blocked, free_score=free)
+
+
 class MCTSPlanner:
     """Persistent-tree MCTS over candidate joint actions (see the module docstring)."""
 
@@ -104,20 +117,17 @@ class MCTSPlanner:
                  world_model: WorldModel, scorer: Scorer, rng: np.random.Generator,
                  emitter: Emitter | None = None, render: RenderBatch | None = None,
                  collision: CollisionChecker | None = None) -> None:
-        """``collision``: E3-O's check; a child whose motion hits an obstacle scores 0 and is
-        never expanded (the arm cannot get there)."""
+        """``collision``: E3-O's check of every child's motion (:mod:`.blocking`)."""
         self.config, self.bridge, self.sampler = config, bridge, sampler
         self.collision = collision if collision is not None and collision.obstacles else None
-        self.world_model, self.scorer = world_model, scorer
+        self.world_model, self.scorer, self.rng = world_model, scorer, rng
         self._render = render or batch_renderer(world_model)  # an agent's counting renderer
         self._score = batch_scorer(scorer)
-        self.rng = rng
         self.emitter = emitter if emitter is not None and emitter.active else None
         self.tree = Tree()
         self._select = make_selector(self.tree, config.exploration_c, config.f3_max_backup)
         self.goal: Goal | None = None
-        self.cycle = 0
-        self.simulations_total = 0
+        self.cycle = self.simulations_total = 0
         self._c = config.exploration_c
         self._nodes_before = self._sims_before = 0
         self._paths: list[tuple[int, ...]] = []  # this cycle's backups, for the Backups event
@@ -134,26 +144,22 @@ class MCTSPlanner:
         c2w, tcp = self.bridge.c2w_tcp(np.asarray(q0, dtype=np.float64))
         score = self._score_poses(c2w[None], [0])[0] if self.goal is not None else 0.0
         self.tree.add_nodes(NO_PARENT, 0, self.cycle, np.asarray(q0)[None], np.zeros((1, 7)),
-                            c2w[None], tcp[None], [score])
-        self.tree.root = 0
+                            c2w[None], tcp[None], [score])  # node 0, the root of a new Tree
         if self.emitter is not None:
-            self.emitter.emit(_node_expanded(0, NO_PARENT, 0, self.cycle, np.zeros(7),
-                                             np.array(q0, dtype=np.float64), c2w.copy(),
-                                             tcp.copy()))
+            self.emitter.emit(_node_expanded(0, NO_PARENT, 0, self.cycle, np.zeros(7), np.array(
+                q0, dtype=np.float64), c2w.copy(), tcp.copy()))
 
     def set_goal(self, goal: Goal, *, force: bool = False) -> None:
-        """Plan for ``goal`` from now on. When it moved more than ``rescore_tolerance_m``, every
-        node kept in the tree is re-scored and its statistics start afresh (old Q-values
-        answered another question); the nodes and their c2w stay."""
-        old = self.goal
-        self.goal = goal
+        """Plan for ``goal``. When it moved more than ``rescore_tolerance_m``, every kept node is
+        re-scored and its statistics start afresh (old Q-values answered another question)."""
+        old, self.goal = self.goal, goal
         if not force and old is not None and old.label == goal.label and float(
                 np.linalg.norm(old.position - goal.position)) <= self.config.rescore_tolerance_m:
             return
         t = self.tree
-        if not len(t):
+        nodes = t.subtree(t.root) if len(t) else []
+        if not nodes:
             return
-        nodes = t.subtree(t.root)
         if self.emitter is not None:
             self.emitter.emit(StatsReset(root=t.root, nodes=tuple(nodes)))
         scores = self._score_poses(t.c2w[nodes], nodes)
@@ -167,11 +173,7 @@ class MCTSPlanner:
         scores = list(self._score(frames, self.goal))
         free = None
         if self.collision is not None and len(self.tree):
-            blocked = self.tree.blocked
-            free, scores = scores, [0.0 if blocked[n] else v for n, v in zip(nodes, scores)]
-            for n, v in zip(nodes, free):
-                if blocked[n]:
-                    self.tree.free_score[n] = v
+            scores, free = block_kept(self.tree, nodes, scores)
         if self.emitter is not None:
             _emit_evaluations(self.emitter, nodes, frames, scores, free)
         return scores
@@ -191,16 +193,10 @@ class MCTSPlanner:
             c2ws[k], tcps[k] = self.bridge.c2w_tcp(qs[k])
         frames = self._render(c2ws)
         scores = list(self._score(frames, self.goal))
-        free, blocked = None, None
-        if self.collision is not None:
-            blocked = self.collision.blocked(q, qs)
-            free, scores = scores, [0.0 if b else v for b, v in zip(blocked, scores)]
+        scores, blocked, free = block_new(self.collision, q, qs, scores)
         depth = t.depth[node] + 1
         first = t.add_nodes(node, depth, self.cycle, qs, actions, c2ws, tcps, scores, blocked)
-        if blocked is not None and free is not None:
-            for k in range(n):
-                if blocked[k]:
-                    t.free_score[first + k] = free[k]
+        remember_free(t, range(first, first + n), blocked, free)
         if self.emitter is not None:
             # These four arrays were made here and the tree keeps its own copies, so the
             # events may hold rows of them: nothing else will ever write to them.
@@ -332,26 +328,9 @@ class MCTSPlanner:
             is_zero = is_zero_action(t.action[chosen], cfg.zero_action_eps)
         self._last_rule = rule
         if self.emitter is not None:
-            immediate, blocked, free = self._obstacle_columns(table.children)
-            self.emitter.emit(ActionChosen(
-                cycle=self.cycle, root=t.root, children=tuple(table.children), q=tuple(table.q),
-                visits=tuple(table.visits), explore=tuple(table.explore),
-                total=tuple(table.total), zero=tuple(table.zero), chosen=chosen,
-                action=action.copy(), rule=rule.value, immediate=immediate, blocked=blocked,
-                free_score=free))
+            self.emitter.emit(_action_chosen(t, table, self.cycle, chosen, action, rule,
+                                             self.collision is not None))
         return Decision(action=action, child=chosen, rule=rule, is_zero=is_zero)
-
-    def _obstacle_columns(self, children: list[int]) -> tuple[tuple[float, ...],
-                                                              tuple[bool, ...],
-                                                              tuple[float, ...]]:
-        """ActionChosen's E3-O columns: each root child's own score, whether it is blocked,
-        and what it would score without the obstacle (all empty on E3)."""
-        if self.collision is None:
-            return (), (), ()
-        t = self.tree
-        return (tuple(float(t.score[j]) for j in children),
-                tuple(bool(t.blocked[j]) for j in children),
-                tuple(float(t.free_score.get(j, math.nan)) for j in children))
 
     # -- after the physical action ----------------------------------------------------------
     def advance(self, child: int, q_measured: F64) -> None:

@@ -37,7 +37,7 @@ LABELS = ("A", "B", "C")
 TARGET_RGBA = {"A": (0.9, 0.1, 0.1, 1.0), "B": (0.1, 0.8, 0.2, 1.0), "C": (0.15, 0.3, 0.95, 1.0)}
 OBSTACLE_RGBA = (0.93, 0.6, 0.12, 1.0)  # amber: apart from the targets' red, green and blue
 OBSTACLE_PARK = (0.0, 0.0, -10.0)  # where an unused obstacle slot waits, far below the floor
-OBSTACLE_MARGIN_M = 0.005  # plates push back from this distance (physics and the check alike)
+OBSTACLE_MARGIN_M = 0.01  # plates push back from this distance (physics and the check alike)
 ARM_JOINTS = tuple(f"joint{i}" for i in range(1, 8))
 HIDDEN_GROUP = 5  # geoms moved here are drawn by no renderer (occlusion)
 _ARM_BODIES = ("link1", "link2", "link3", "link4", "link5", "link6", "link7", "hand",
@@ -162,9 +162,9 @@ def _build_spec(cfg: SceneConfig) -> mujoco.MjSpec:
                       contype=0, conaffinity=0, group=0)
     for k in range(cfg.obstacles):
         body = spec.worldbody.add_body(name=f"obstacle_{k}", mocap=True, pos=list(OBSTACLE_PARK))
-        # Stiff, high-priority contact that acts from 5 mm off the surface: the arm striking
-        # a plate at speed is stopped before it sinks in (an impact at 1.5 m/s overshoots the
-        # contact's 4 ms time constant by ~6 mm; the margin absorbs that).
+        # Stiff, high-priority contact that acts from OBSTACLE_MARGIN_M off the surface: a
+        # finger striking a plate at 4 rad/s overshoots the contact's 4 ms time constant by
+        # ~12 mm; the margin absorbs that, so the arm stops before it sinks in.
         body.add_geom(name=f"obstacle_{k}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
                       size=[0.05, 0.005, 0], rgba=list(OBSTACLE_RGBA), contype=1,
                       conaffinity=1, group=0, priority=1, solref=[0.004, 1.0],

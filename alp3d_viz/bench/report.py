@@ -90,6 +90,11 @@ def table(r: dict[str, Any]) -> str:
          f"without: {f(r.get('rrd_bytes_per_episode_mujoco_no_imagined'), '{:,.0f}')}"),
         ("E3 small run (1 seed x 2 episodes), --workers 2", f(r.get("e3_small_s_workers2"),
                                                              "{:.1f}") + " s", "—", "", ""),
+        ("same small run, --executor ray (local cluster, 2 CPUs)", f(r.get("e3_small_s_ray"),
+                                                                    "{:.1f}") + " s", "—", "",
+         f"local processes: {f(r.get('e3_small_s_local'), '{:.1f}')} s; Ray adds "
+         f"{f(r.get('ray_overhead_per_episode_ms'), '{:.0f}')} ms per episode, plus "
+         f"{f(r.get('ray_start_s'), '{:.1f}')} s to start the cluster"),
         ("E3 full default run, serial", f(r.get("e3_full_s_serial"), "{:.1f}") + " s", "—", "",
          ""),
         ("E3 full default run, --workers 2", f(r.get("e3_full_s_workers2"), "{:.1f}") + " s", "—",

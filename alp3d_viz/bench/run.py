@@ -16,6 +16,7 @@ from alp3d_core.events import EventSink, ListSink
 from alp3d_core.robot import KinematicBridge
 from alp3d_core.world_models import GeometricOracle, MuJoCoWorldModel, render_batch
 from alp3d_core.world_models.latent import load_latent_world_model
+from alp3d_viz.bench.cluster import ray_figures
 from alp3d_viz.bench.inspect_steps import inspect_steps
 from alp3d_viz.bench.live import viser_ratio
 from alp3d_viz.bench.live_updates import live_updates
@@ -146,6 +147,8 @@ def run_bench(*, quick: bool = False, rss_minutes: float | None = None,
     t = time.perf_counter()
     run_e3(configs, seeds=[0], episodes=2, workers=2)
     r["e3_small_s_workers2"] = time.perf_counter() - t
+    progress("E3 on Ray")
+    r.update(ray_figures(cpus=2))
     if quick:
         r["e3_full_s_serial"] = r["e3_full_s_workers2"] = None
     else:

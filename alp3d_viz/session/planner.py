@@ -74,19 +74,16 @@ class PlannerSession(Waitable):
                  on_episode_end: Callable[[EpisodeResult], None] | None = None,
                  on_point: Callable[[], None] | None = None,
                  scene_config: SceneConfig | None = None) -> None:
-        """``scene_config``: the task's scene (E3 by default; E3-O has obstacle slots).
-        ``on_point`` is called (worker thread) whenever a pause point other than a
-        simulation is reached, its snapshot and counters already published: a UI redraws
-        then instead of at its next tick."""
+        """``on_point`` is called (worker thread) at every pause point but a simulation, its
+        snapshot and counters published: a UI redraws then, not at its next tick.
+        ``scene_config``: the task's scene (E3 by default, E3-O with obstacle slots)."""
         self._lock = threading.RLock()
         self._wake = threading.Condition(self._lock)
-        self._config = config
-        self.scene_config = scene_config
+        self._config, self.scene_config = config, scene_config
         self._pending_mcts: MCTSConfig | None = None
         self._sinks = list(sinks)
         self.seed, self.episode = seed, episode
-        self.auto_next_episode = auto_next_episode
-        self.on_episode_end = on_episode_end
+        self.auto_next_episode, self.on_episode_end = auto_next_episode, on_episode_end
         self.on_point = on_point
         self._step_until: str | None = None  # run until the next pause point of this kind
         self._pause_at_step: int | None = None  # run fast to the start of this step
@@ -121,8 +118,7 @@ class PlannerSession(Waitable):
         self._command(False, granularity, "")
 
     def set_speed(self, actions_per_second: float) -> None:
-        """While playing, wait so that at most this many physical actions happen per second
-        (0 or less: as fast as possible)."""
+        """While playing, at most this many physical actions per second (<= 0: no limit)."""
         with self._lock:
             self._delay_s = 0.0 if actions_per_second <= 0 else 1.0 / actions_per_second
 
@@ -195,8 +191,7 @@ class PlannerSession(Waitable):
                 node_cap=mcts.max_nodes)
 
     def latent_model(self) -> LatentWorldModel | None:
-        """The learned latent world model the agent plans with, or None for another world
-        model. The inspector only reads it (its latent space, the real frames it keeps)."""
+        """The latent world model the agent plans with (None for others); read-only."""
         with self._lock:
             wm = self._runner.world_model if self._runner is not None else None
         return wm if isinstance(wm, LatentWorldModel) else None
