@@ -155,6 +155,8 @@ def _cmd_sweep(a: argparse.Namespace) -> int:
         return 130
     finally:
         bar.close()
+        if executor is not None:
+            executor.close()
     print(summary_table(summary))
     print(f"wrote {len(configurations)} results files and summary.json in {out_dir}")
     try:

@@ -97,6 +97,8 @@ def _cmd_e3(a: argparse.Namespace) -> int:
                      scene_config=scene, executor=executor)
     finally:
         bar.close()
+        if executor is not None:
+            executor.close()
     print(e3_table(doc))
     if out is not None:
         atomic_write_text(out, json.dumps(doc, indent=1))

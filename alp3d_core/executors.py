@@ -50,6 +50,10 @@ class Executor(Protocol):
         """What a results file records about where it ran."""
         ...
 
+    def close(self) -> None:
+        """Release what the executor started (a local Ray cluster)."""
+        ...
+
 
 def _init_worker() -> None:
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -67,6 +71,9 @@ class LocalExecutor:
 
     def describe(self) -> dict[str, Any]:
         return {"name": self.name, "workers": self.workers}
+
+    def close(self) -> None:
+        """Nothing: each run's pool is gone when the run ends."""
 
     def run(self, fn: Callable[[Any], Any], tasks: Sequence[Any],
             done: Done | None = None) -> list[Any]:
@@ -112,6 +119,7 @@ class RayExecutor:
                              f"got {cpus} and {gpus}")
         self.address, self.cpus, self.gpus, self.num_cpus = address, cpus, gpus, num_cpus
         self.retries = 1
+        self._started = False  # this executor called ray.init (and shuts it down on close)
 
     def describe(self) -> dict[str, Any]:
         return {"name": self.name, "address": self.address, "cpus_per_task": self.cpus,
@@ -130,10 +138,24 @@ class RayExecutor:
                 ray.init(address=self.address, num_cpus=None if self.address else self.num_cpus,
                          include_dashboard=False, log_to_driver=False,
                          runtime_env={"env_vars": env}, configure_logging=False)
+                self._started = True
             except (ConnectionError, ValueError, RuntimeError) as exc:
                 where = self.address or "a local cluster"
                 raise Alp3dError(f"could not start or reach Ray at {where}: {exc}") from None
         return ray
+
+    def close(self) -> None:
+        """Disconnect (and stop a local cluster this executor started). A second Ctrl-C
+        while Ray shuts down is not worth a traceback: it is ignored."""
+        if not self._started:
+            return
+        import ray  # noqa: PLC0415 - the optional extra, imported by connect already
+
+        self._started = False
+        try:
+            ray.shutdown()
+        except KeyboardInterrupt:
+            pass
 
     def run(self, fn: Callable[[Any], Any], tasks: Sequence[Any],
             done: Done | None = None) -> list[Any]:

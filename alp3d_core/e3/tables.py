@@ -85,6 +85,10 @@ def e3_table(doc: dict[str, Any]) -> str:
     if doc["config"].get("task") == "e3-o":
         lines += _obstacle_lines(doc)
     lines.append("")
+    lost = doc.get("errors") or []
+    if lost:
+        lines.append(f"{len(lost)} episodes lost: their worker died twice (listed under "
+                     "\"errors\" in the results file, left out of every figure above)")
     lines.append(f"{len(doc['failures'])} failed steps; wall time {doc['wall_time_s']:.1f} s")
     return "\n".join(lines)
 

@@ -36,7 +36,7 @@ def ray_figures(cpus: int = 2, seeds: tuple[int, ...] = (0,), episodes: int = 2
     run_e3(configs, seeds=list(seeds), episodes=episodes, executor=executor)
     on_ray = time.perf_counter() - t
     if not was_up:
-        ray.shutdown()
+        executor.close()
     return {"e3_small_episodes": n, "e3_small_s_local": local, "e3_small_s_ray": on_ray,
             "ray_start_s": start, "ray_cpus": cpus,
             "ray_overhead_per_episode_ms": (on_ray - local) / n * 1e3}
