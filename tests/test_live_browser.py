@@ -106,6 +106,10 @@ def test_inspect_scrub_bar_jumps_and_the_status_says_where() -> None:
             back.click()
             assert wait_until(lambda: session.position < session.length)
             cycles = session.status().cycles
+            # As a person would: see where the first click landed before clicking again (a
+            # click while the page redraws the panel can land on the button being replaced).
+            page.get_by_text(f"event {session.position} of {session.length}").first.wait_for(
+                timeout=30_000)
             back.click()
             assert wait_until(lambda: session.status().cycles == cycles - 1)
             page.get_by_text(f"cycle {cycles - 1} done").first.wait_for(timeout=30_000)

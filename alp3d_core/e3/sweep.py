@@ -135,6 +135,8 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, executor: Executor | None = None,
               on_skip: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Run every configuration not already in ``out_dir``; returns the summary (also written
     to ``out_dir/summary.json``)."""
+    for settings in sweep.configurations:  # every value is checked before any work
+        apply_settings(sweep.base, settings)
     out_dir.mkdir(parents=True, exist_ok=True)
     names = [configuration_name(c) for c in sweep.configurations]
     if len(set(names)) != len(names):
