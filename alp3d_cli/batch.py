@@ -19,7 +19,6 @@ from alp3d_cli.args import (
     scene_config_from_args,
 )
 from alp3d_core.config import VARIANTS
-from alp3d_core.e3.obstacles import TASKS, task_scene
 from alp3d_core.e3.sweep import (
     Sweep,
     configuration_name,
@@ -113,17 +112,13 @@ def _cmd_sweep(a: argparse.Namespace) -> int:
     if not configurations:
         raise UsageError("alp3d sweep needs settings to sweep: --grid NAME=V1,V2 (repeatable) "
                          "or --config FILE with [grid] or [[configurations]]")
-    named: dict[str, list[Any]] = {str(k): [v] for c in configurations for k, v in c.items()}
-    grid(named)  # every name must be a setting
     variants = variants_arg(a.variants or ",".join(doc.get("variants", ["3d-alp"])))
     seeds = int_list(a.seeds, "seeds") if a.seeds else [int(s) for s in doc.get("seeds", [0])]
     episodes = a.episodes or int(doc.get("episodes", 10))
     if a.preset == "alp3d" and "preset" in doc:
         a.preset = doc["preset"]
-    task = a.task or doc.get("task")
-    if task is not None and task not in TASKS:
-        raise UsageError(f"--task: unknown task {task!r}; choose from {', '.join(TASKS)}")
-    scene = task_scene(task) if task else scene_config_from_args(a)
+    a.task = a.task or doc.get("task")
+    scene = scene_config_from_args(a)
     match = a.match_compute or doc.get("match_compute")
     if match is not None and match not in variants:
         variants.insert(0, match)
@@ -146,7 +141,7 @@ def _cmd_sweep(a: argparse.Namespace) -> int:
                             progress=progress,
                             on_skip=lambda n: bar.write(f"{n}: already in {out_dir}, skipped"))
     except KeyboardInterrupt:
-        bar.close()
+        bar.close()  # before the line below (closing twice is harmless)
         written = sum((out_dir / f"{configuration_name(c)}.json").exists()
                       for c in configurations)
         print(f"alp3d sweep: interrupted; {written} of {len(configurations)} configurations "

@@ -127,9 +127,6 @@ class RayExecutor:
 
     def connect(self) -> Any:
         """Start or reach the cluster (done by :meth:`run`); returns the ``ray`` module."""
-        return self._connect()
-
-    def _connect(self) -> Any:
         import ray  # noqa: PLC0415 - the optional extra, only when asked for
 
         if not ray.is_initialized():
@@ -159,7 +156,7 @@ class RayExecutor:
 
     def run(self, fn: Callable[[Any], Any], tasks: Sequence[Any],
             done: Done | None = None) -> list[Any]:
-        ray = self._connect()
+        ray = self.connect()
         from ray import exceptions as rex  # noqa: PLC0415 - the optional extra
 
         died = (rex.WorkerCrashedError, rex.NodeDiedError, rex.OutOfMemoryError,
@@ -199,5 +196,5 @@ def make_executor(name: str, *, workers: int = 1, chunksize: int = 1,
         return LocalExecutor(workers, chunksize)
     if name == "ray":
         return RayExecutor(address, cpus=cpus, gpus=gpus,
-                           num_cpus=None if address else (workers if workers > 1 else None))
+                           num_cpus=None if address or workers < 1 else workers)
     raise Alp3dError(f"unknown executor {name!r}; choose from {', '.join(EXECUTORS)}")

@@ -29,11 +29,7 @@ def plate_mesh(rows: Sequence[Sequence[float]], segments: int = 40
     nxt = (k + 1) % segments
     for row in rows:
         o = Obstacle.from_row(tuple(row))
-        z = o.normal / np.linalg.norm(o.normal)
-        helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-        x = np.cross(helper, z)
-        x /= np.linalg.norm(x)
-        y = np.cross(z, x)
+        x, y, z = o.frame().T
         rim = o.radius * (ring[:, :1] * x + ring[:, 1:] * y)
         base = sum(len(v) for v in verts)
         top, bottom = o.centre + o.half * z, o.centre - o.half * z

@@ -145,7 +145,10 @@ def _obstacle_block(res: list[EpisodeResult]) -> dict[str, Any] | None:
     with the plates (None on E3)."""
     if not any(r.obstacles for r in res):
         return None
-    own = [(st, int(st.step) in {int(o[8]) for o in r.obstacles}) for r in res for st in r.steps]
+    own = []  # (step, whether it has a plate of its own)
+    for r in res:
+        plated = {int(o[8]) for o in r.obstacles}
+        own += [(st, st.step in plated) for st in r.steps]
     blocked = [st.success for st, b in own if b]
     free = [st.success for st, b in own if not b]
     steps = [st for st, _ in own]

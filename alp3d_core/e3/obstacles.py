@@ -74,10 +74,6 @@ class EpisodeObstacles:
     blocked_steps: tuple[int, ...]  # the steps that got a plate
     draws: int  # plates drawn, rejected ones included
 
-    def rows(self) -> list[list[float]]:
-        """The results-file form: one :meth:`Obstacle.row` per plate."""
-        return [[round(v, 6) for v in o.row()] for o in self.obstacles]
-
 
 def _step_points(scene: E3Scene, targets: EpisodeTargets) -> list[F64]:
     """Home TCP, then the true goal of each step in order."""
@@ -110,7 +106,6 @@ class _Placer:
             self.postures.append(found or [chain[-1]])
         self.checker = CollisionChecker(scene)
         self.qs: list[F64] = chain
-        self.detours: dict[int, F64] = {}
 
     def _clear_postures(self) -> bool:
         """Pick a posture clear of the current plates for every goal; False if one has none."""
@@ -168,7 +163,6 @@ class _Placer:
                     continue
                 if not self.checker.motion_collides(q0, qw) and not self.checker.motion_collides(
                         qw, q1):
-                    self.detours[step] = w
                     return True
         return False
 

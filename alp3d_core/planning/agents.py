@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from alp3d_core.config import AgentConfig, MCTSConfig
 from alp3d_core.events import ActionChosen, Emitter
+from alp3d_core.planning.blocking import block_new
 from alp3d_core.planning.mcts import MCTSPlanner
 from alp3d_core.planning.samplers import CandidateSampler
 from alp3d_core.planning.selection import Decision, Rule, is_zero_action
@@ -138,12 +139,11 @@ class _Base:
     def _evaluate(self, actions: F64, goal: Goal) -> tuple[F64, list[float]]:
         qs = self.bridge.clip(self.q + actions)
         c2ws = np.stack([self.bridge.c2w(q) for q in qs])
-        scores = list(self._score(self._render(c2ws), goal))
-        if self.collision is not None:
-            blocked = self.collision.blocked(self.q, qs)
+        scores, blocked, free = block_new(self.collision, self.q, qs,
+                                          list(self._score(self._render(c2ws), goal)))
+        if blocked is not None and free is not None:
             self._blocked += blocked
-            self._free += [v if b else math.nan for b, v in zip(blocked, scores)]
-            scores = [0.0 if b else v for b, v in zip(blocked, scores)]
+            self._free += [v if b else math.nan for b, v in zip(blocked, free)]
         return qs - self.q, scores
 
     def _random_move(self, n: int) -> Decision:

@@ -25,7 +25,7 @@ def block_new(collision: CollisionChecker | None, q: NDArray[np.float64],
     if collision is None:
         return scores, None, None
     blocked = collision.blocked(q, qs)
-    return [0.0 if b else v for b, v in zip(blocked, scores)], blocked, scores
+    return _zeroed(blocked, scores), blocked, scores
 
 
 def remember_free(tree: Tree, nodes: list[int] | range, blocked: list[bool] | None,
@@ -38,12 +38,19 @@ def remember_free(tree: Tree, nodes: list[int] | range, blocked: list[bool] | No
             tree.free_score[n] = v
 
 
-def block_kept(tree: Tree, nodes: list[int], scores: list[float]
-               ) -> tuple[list[float], list[float]]:
-    """Re-scored kept ``nodes``: (scores with the blocked ones at 0, the scorer's own)."""
+def block_kept(tree: Tree, nodes: list[int], scores: list[float], on: bool
+               ) -> tuple[list[float], list[bool] | None, list[float] | None]:
+    """Re-scored kept ``nodes``: (scores with the blocked ones at 0, which are blocked, the
+    scorer's own scores); (scores, None, None) when ``on`` is False."""
+    if not on:
+        return scores, None, None
     blocked = [tree.blocked[n] for n in nodes]
     remember_free(tree, nodes, blocked, scores)
-    return [0.0 if b else v for b, v in zip(blocked, scores)], scores
+    return _zeroed(blocked, scores), blocked, scores
+
+
+def _zeroed(blocked: list[bool], scores: list[float]) -> list[float]:
+    return [0.0 if b else v for b, v in zip(blocked, scores)]
 
 
 def choice_columns(tree: Tree, children: list[int], on: bool

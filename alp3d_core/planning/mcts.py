@@ -68,14 +68,15 @@ _node_evaluated = positional_constructor(NodeEvaluated)
 
 
 def _emit_evaluations(emitter: Emitter, nodes: list[int], frames: list[Frame],
-                      scores: list[float], free: list[float] | None = None) -> None:
+                      scores: list[float], blocked: list[bool] | None = None,
+                      free: list[float] | None = None) -> None:
     """NodeEvaluated for each node, and its ImaginedFrame when a sink wants the pixels.
-    ``free``: the scorer's own scores, where an obstacle zeroed ``scores`` (E3-O)."""
+    ``blocked``/``free``: which nodes an obstacle blocks, and the scorer's own scores (E3-O)."""
     emit = emitter.emit
     wanted = emitter.imagined_frames_wanted
     for k, (node, frame, s) in enumerate(zip(nodes, frames, scores)):
         has_pixels = wanted and frame.hw is not None
-        if free is not None and free[k] != s:
+        if blocked is not None and free is not None and blocked[k]:
             emit(_node_evaluated(node, float(s), has_pixels, True, float(free[k])))
         else:
             emit(_node_evaluated(node, float(s), has_pixels))
@@ -171,11 +172,10 @@ class MCTSPlanner:
         assert self.goal is not None
         frames = self._render(np.ascontiguousarray(c2ws))
         scores = list(self._score(frames, self.goal))
-        free = None
-        if self.collision is not None and len(self.tree):
-            scores, free = block_kept(self.tree, nodes, scores)
+        scores, blocked, free = block_kept(  # reset() scores the root of an empty tree
+            self.tree, nodes, scores, self.collision is not None and len(self.tree) > 0)
         if self.emitter is not None:
-            _emit_evaluations(self.emitter, nodes, frames, scores, free)
+            _emit_evaluations(self.emitter, nodes, frames, scores, blocked, free)
         return scores
 
     def _expand(self, node: int) -> int:
@@ -204,7 +204,8 @@ class MCTSPlanner:
             for k in range(n):
                 emit(_node_expanded(first + k, node, depth, self.cycle, actions[k], qs[k],
                                     c2ws[k], tcps[k]))
-            _emit_evaluations(self.emitter, list(range(first, first + n)), frames, scores, free)
+            _emit_evaluations(self.emitter, list(range(first, first + n)), frames, scores,
+                              blocked, free)
         return first
 
     def simulate(self) -> None:

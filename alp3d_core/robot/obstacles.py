@@ -52,13 +52,17 @@ class Obstacle:
         return cls(np.array(row[:3], dtype=np.float64), np.array(row[3:6], dtype=np.float64),
                    float(row[6]), float(row[7]), int(row[8]))
 
-    def quat(self) -> F64:
-        """(4,) wxyz rotation taking the cylinder's +z onto ``normal``."""
+    def frame(self) -> F64:
+        """(3, 3) rotation whose columns are the plate's x, y (in its face) and z (normal)."""
         z = self.normal / np.linalg.norm(self.normal)
         helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
         x = np.cross(helper, z)
         x /= np.linalg.norm(x)
-        return mat_to_quat(np.stack([x, np.cross(z, x), z], axis=1))
+        return np.stack([x, np.cross(z, x), z], axis=1)
+
+    def quat(self) -> F64:
+        """(4,) wxyz rotation taking the cylinder's +z onto ``normal``."""
+        return mat_to_quat(self.frame())
 
 
 def plate_distance(obstacle: Obstacle, point: F64) -> float:
@@ -119,7 +123,6 @@ class CollisionChecker:
         if not np.array_equal(scene.qpos_adr, np.arange(lo, lo + 7)):
             raise ValueError("the arm's joints are not the model's first qpos entries")
         self._qslice = slice(lo, lo + 7)
-        self.checks = 0  # configurations checked (the check's own compute)
         self.obstacles: tuple[Obstacle, ...] = ()
         self.place(obstacles)
 
@@ -133,7 +136,6 @@ class CollisionChecker:
         0 when clear, > 0 when closer than the margin."""
         if not self.obstacles:
             return 0.0
-        self.checks += 1
         d = self.data
         d.qpos[self._qslice] = q
         mujoco.mj_kinematics(self.model, d)

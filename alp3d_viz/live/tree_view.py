@@ -9,7 +9,7 @@ What is drawn (all under ``/tree``):
   nodes the root moved past. A node never moves, so a chunk whose nodes are the same sends
   its colours alone;
 * the nodes created in the current cycle as small white points on top (only they are sent);
-* E3-O: nodes whose motion hits an obstacle as red diamonds (they score 0 and are never
+* E3-O: nodes whose motion hits an obstacle as magenta diamonds (they score 0 and are never
   expanded);
 * a *focus* layer of larger points: the most-visited and the highest-Q nodes (at most
   :data:`FOCUS` each), so the busy and the promising regions stand out among thousands;
