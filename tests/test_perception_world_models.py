@@ -55,7 +55,7 @@ def test_mujoco_world_model_equals_real_camera(scene: E3Scene, targets: EpisodeT
     for _ in range(12):
         q = bridge.clip(scene.home_q + rng.normal(0.0, 0.3, 7))
         sim.set_q(q)
-        real = sim.observe(["wrist"], rgb=True, visual_rgb=False)["wrist"]
+        real = sim.observe(["wrist"], rgb=True, look="collision")["wrist"]
         assert real.segmentation is not None
         if (real.segmentation == SEG_LABELS["robot"]).any():
             continue  # the arm itself in view: the world model does not imagine the arm

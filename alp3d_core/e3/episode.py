@@ -195,9 +195,12 @@ class EpisodeRunner:
     # -- one decision point --------------------------------------------------------------------
     def _observe(self, label: str) -> Goal | None:
         frames_wanted = self._emit is not None and self.emitter.frames_wanted
-        wants_rgb = frames_wanted or wants_real_rgb(self.world_model)
-        frames = self.sim.observe(CAMERAS, rgb=wants_rgb)
-        frames.update(self.sim.observe(self._side_cameras))  # perception's only: no RGB
+        model_rgb = wants_real_rgb(self.world_model)
+        # RGB for the cameras a person watches: with the visual meshes when the world model
+        # looks at it, or their light copies when only a debugger or recorder does.
+        frames = self.sim.observe((*CAMERAS, *self._side_cameras),
+                                  rgb=CAMERAS if frames_wanted or model_rgb else (),
+                                  look="visual" if model_rgb else "lite")
         cfg = self.scene.config
         percepts = perceive(frames.values(), min_pixels=cfg.min_visible_pixels,
                             min_frame_pixels=cfg.min_frame_pixels,

@@ -8,6 +8,7 @@ floor). Additions, all named:
 * ``target_A/B/C``: mocap bodies carrying red, green and blue spheres, moved per episode.
 * ``imagined_eye``: a mocap body with a camera of the wrist camera's intrinsics; the MuJoCo
   world model puts it at any queried c2w (its body frame *is* the camera frame).
+* ``lite_*``: a light copy of every visual mesh, for cheap RGB (:mod:`alp3d_core.robot.lite`).
 * ``obstacle_0..``: E3-O only (``SceneConfig.obstacles`` slots), mocap bodies carrying a thin
   cylinder (a plate) that the arm collides with; parked out of sight until an episode places
   and sizes them (:mod:`alp3d_core.robot.obstacles`).
@@ -28,6 +29,7 @@ from alp3d_core.errors import AssetError
 from alp3d_core.frames import SEG_LABELS
 from alp3d_core.geometry import lookat_xyaxes, pose
 from alp3d_core.robot.assets import panda_dir
+from alp3d_core.robot.lite import add_lite_visuals
 
 __all__ = ["ARM_JOINTS", "HIDDEN_GROUP", "LABELS", "OBSTACLE_MARGIN_M", "OBSTACLE_PARK",
            "OBSTACLE_RGBA",
@@ -181,6 +183,7 @@ def build_scene(config: SceneConfig | None = None) -> E3Scene:
 @functools.lru_cache(maxsize=8)
 def _build_scene(cfg: SceneConfig) -> E3Scene:
     spec = _build_spec(cfg)
+    add_lite_visuals(spec, spec.compile())
     model = spec.compile()
     qpos_adr = np.array([model.jnt_qposadr[model.joint(j).id] for j in ARM_JOINTS])
     dof_adr = np.array([model.jnt_dofadr[model.joint(j).id] for j in ARM_JOINTS])

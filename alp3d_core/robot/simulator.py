@@ -9,7 +9,7 @@ never from the command.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Collection, Iterable, Mapping
 from dataclasses import dataclass
 
 import mujoco
@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from alp3d_core.frames import Frame, intrinsics
 from alp3d_core.robot.obstacles import Obstacle, place_obstacles
-from alp3d_core.robot.render import renderer_for, scene_option
+from alp3d_core.robot.render import painter, renderer_for, scene_option
 from alp3d_core.robot.scene import HIDDEN_GROUP, LABELS, E3Scene
 
 __all__ = ["CAMERAS", "Execution", "Simulator"]
@@ -59,7 +59,7 @@ class Simulator:
         self._ctrl_low = self.model.actuator_ctrlrange[:7, 0].copy()
         self._ctrl_high = self.model.actuator_ctrlrange[:7, 1].copy()
         self._option = scene_option(robot=scene.config.render_geoms)
-        self._option_visual = scene_option(robot="visual")
+        self._paint_data: mujoco.MjData | None = None  # the state the RGB thread draws
 
     def place_targets(self, targets: Mapping[str, F64]) -> None:
         """Move the target spheres to these world positions (3,) by label."""
@@ -145,33 +145,69 @@ class Simulator:
         T[:3, 3] = self.data.cam_xpos[cid]
         return T
 
-    def observe(self, cameras: Iterable[str] | None = None, *, rgb: bool = False,
-                visual_rgb: bool = True) -> dict[str, Frame]:
-        """Real frames (depth and segmentation, RGB when asked) of the named cameras, by
+    def observe(self, cameras: Iterable[str] | None = None, *,
+                rgb: bool | Collection[str] = False,
+                look: str | None = "visual") -> dict[str, Frame]:
+        """Real frames (depth and segmentation, RGB where asked) of the named cameras, by
         default of every camera of the scene.
 
-        ``visual_rgb`` draws the RGB image with the visual meshes (as a person would see it);
-        depth and segmentation use the scene's ``render_geoms``.
+        ``rgb``: True for every named camera, or the cameras whose RGB image to draw.
+        ``look``: the robot's meshes in those images, as a person would see it
+        (``"visual"``, or ``"lite"``: the same meshes with a sixth of their triangles,
+        :mod:`alp3d_core.robot.lite`), ``"collision"``, or None for no robot. Depth and
+        segmentation always use the scene's ``render_geoms``.
+
+        RGB images are drawn on the process's RGB thread (:func:`render.painter`) from a copy
+        of this state while this thread draws depth and segmentation.
         """
-        cfg = self.scene.config
+        names = tuple(self.scene.cameras if cameras is None else cameras)
+        for cam in names:
+            self.scene.camera_id(cam)  # a clear error for an unknown camera
+        asked = set(names) if rgb is True else set() if rgb is False else set(rgb)
+        if asked - set(names):
+            raise ValueError(f"RGB asked of cameras {sorted(asked - set(names))} that are not "
+                             f"observed; observed: {names}")
+        painted = tuple(c for c in names if c in asked)
+        option = scene_option(robot=look)
+        job = None
+        if painted:
+            if self._paint_data is None:
+                self._paint_data = mujoco.MjData(self.model)
+            mujoco.mj_copyData(self._paint_data, self.model, self.data)
+            job = painter().submit(self._paint, self._paint_data, painted, option)
+        try:
+            renderer = renderer_for(self.scene)
+            pixels = {cam: renderer.render(self.model, self.data, self.scene.camera_id(cam),
+                                           self._option, hw=self._frame_hw(cam), depth=True,
+                                           segmentation=True) for cam in names}
+        finally:
+            images = job.result() if job is not None else {}  # the copy is free again
+        cfg, tcp = self.scene.config, self.tcp()
         frames = {}
-        tcp = self.tcp()
-        for cam in self.scene.cameras if cameras is None else cameras:
-            wrist = cam == "wrist"
-            cid = self.scene.camera_id(cam)
-            fovy = cfg.wrist_fovy_deg if wrist else cfg.workspace_fovy_deg
-            h, w = cfg.wrist_hw if wrist else cfg.real_hw
-            renderer = renderer_for(self.scene, h, w)
-            img = None
-            if rgb:
-                img, _, _ = renderer.render(
-                    self.model, self.data, cid,
-                    self._option_visual if visual_rgb else self._option, rgb=True)
-            _, depth, seg = renderer.render(self.model, self.data, cid, self._option,
-                                            depth=True, segmentation=True)
-            frames[cam] = Frame(c2w=self.camera_c2w(cam), tcp=tcp, rgb=img, depth=depth,
-                                segmentation=seg, intrinsics=intrinsics(fovy, h, w), camera=cam)
+        for cam in names:
+            h, w = self._frame_hw(cam)
+            fovy = cfg.wrist_fovy_deg if cam == "wrist" else cfg.workspace_fovy_deg
+            _, depth, seg = pixels[cam]
+            frames[cam] = Frame(c2w=self.camera_c2w(cam), tcp=tcp, rgb=images.get(cam),
+                                depth=depth, segmentation=seg,
+                                intrinsics=intrinsics(fovy, h, w), camera=cam)
         return frames
+
+    def _frame_hw(self, camera: str) -> tuple[int, int]:
+        cfg = self.scene.config
+        return cfg.wrist_hw if camera == "wrist" else cfg.real_hw
+
+    def _paint(self, data: mujoco.MjData, cameras: tuple[str, ...],
+               option: mujoco.MjvOption) -> dict[str, NDArray[np.uint8]]:
+        # On the RGB thread: its own renderers, the state copied for it, the model read only.
+        out = {}
+        renderer = renderer_for(self.scene)
+        for cam in cameras:
+            img, _, _ = renderer.render(self.model, data, self.scene.camera_id(cam), option,
+                                        hw=self._frame_hw(cam), rgb=True)
+            assert img is not None
+            out[cam] = img
+        return out
 
     def close(self) -> None:
         """Nothing to release: renderers are shared per process (``renderer_for``)."""

@@ -68,14 +68,14 @@ class MuJoCoWorldModel:
 
     def render(self, c2w: NDArray[np.float64]) -> Frame:
         """The believed scene seen from c2w (4, 4)."""
-        renderer = renderer_for(self.scene, *self.hw)
+        renderer = renderer_for(self.scene)
         self.data.mocap_pos[self.scene.eye_mocap] = c2w[:3, 3]
         self.data.mocap_quat[self.scene.eye_mocap] = mat_to_quat(c2w[:3, :3])
         mujoco.mj_kinematics(self.model, self.data)
         mujoco.mj_camlight(self.model, self.data)
         want_rgb, want_depth, want_seg = self._channels
         rgb, depth, seg = renderer.render(self.model, self.data, self.scene.eye_cam, self._option,
-                                          rgb=want_rgb, depth=want_depth,
+                                          hw=self.hw, rgb=want_rgb, depth=want_depth,
                                           segmentation=want_seg)
         tcp = c2w[:3, :3] @ self._p_ct + c2w[:3, 3]
         return Frame(c2w=np.array(c2w, dtype=np.float64), tcp=tcp, rgb=rgb, depth=depth,
