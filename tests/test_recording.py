@@ -3,6 +3,8 @@ one line; inspect shows the same tree statistics as the live run."""
 
 from __future__ import annotations
 
+import dataclasses
+import io
 import json
 import os
 import subprocess
@@ -12,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rerun as rr
+from PIL import Image
 from rerun.chunk import RrdReader
 
 from alp3d_cli.main import main
@@ -208,6 +211,23 @@ def test_interrupted_recording_keeps_complete_steps(tmp_path: Path) -> None:
     assert opened.returncode == 0, opened.stderr[-500:]
 
 
+def test_a_failure_on_the_recorders_thread_reaches_the_episode(tmp_path: Path) -> None:
+    rec = rr.RecordingStream("alp3d", recording_id="fails")
+    rec.save(str(tmp_path / "fails.rrd"))
+    sink = RerunSink(rec, frames=False, imagined_every=0)
+
+    def full_disk(event: object) -> None:
+        raise OSError("No space left on device")
+
+    sink._handlers[AnchorUpdated] = full_disk  # the recorder's thread fails at the first action
+    runner = EpisodeRunner(CFG, 0, 0, sinks=[sink])
+    with pytest.raises(OSError, match="No space left"):  # at the step's end, not later
+        runner.run_step(*STEPS[0])
+    with pytest.raises(OSError, match="No space left"):
+        sink.close()
+    sink.close()  # closing again does nothing
+
+
 def test_events_of_another_alp3d_version_are_refused_by_name(tmp_path: Path) -> None:
 
 
@@ -391,5 +411,44 @@ def test_format_1_files_are_read_and_newer_formats_refused_by_name(recording,
     assert stream_hash(read_events(old)) == stream_hash(some)
     newer = tmp_path / "format9.rrd"
     _write_rows(newer, [encode_event(e)[0] for e in some], 9)
-    with pytest.raises(RecordingError, match=r"format 9; this alp3d reads formats 1 to 2"):
+    with pytest.raises(RecordingError, match=r"format 9; this alp3d reads formats 1 to 3"):
         read_events(newer)
+
+
+def _format2_row(event: RealFrame) -> tuple[str, bytes]:
+    """A real frame as format 2 stored it: depth and segmentation as 16-bit PNGs."""
+    def png(a: np.ndarray) -> bytes:
+        buf = io.BytesIO()
+        Image.fromarray(a).save(buf, format="PNG")
+        return buf.getvalue()
+
+    assert event.depth is not None and event.segmentation is not None
+    depth = png(np.clip(np.rint(event.depth / 1e-3), 0, 65535).astype(np.uint16))
+    seg = png((event.segmentation.astype(np.int32) + 32768).astype(np.uint16))
+    d = event_to_dict(dataclasses.replace(event, rgb=None, depth=None, segmentation=None))
+    d["depth"] = {"__img__": ["png-depth", "<f4", list(event.depth.shape), 0, len(depth)]}
+    d["segmentation"] = {"__img__": ["png-seg", "<i2", list(event.segmentation.shape),
+                                     len(depth), len(depth) + len(seg)]}
+    return json.dumps(d), depth + seg
+
+
+def test_format_2_frames_read_as_they_were_stored(recording, tmp_path: Path) -> None:
+    _, _, events = recording
+    frames = [e for e in events if isinstance(e, RealFrame)][:4]
+    assert frames
+    old = tmp_path / "format2.rrd"
+    rows = [_format2_row(e) for e in frames]
+    rec = rr.RecordingStream("alp3d", recording_id="format2")
+    rec.save(str(old))
+    rec.log(EVENTS_ENTITY, rr.AnyValues(format=2), static=True)
+    rec.send_columns(EVENTS_ENTITY, indexes=[rr.TimeColumn("event", sequence=range(len(rows)))],
+                     columns=rr.AnyValues.columns(json=[t for t, _ in rows],
+                                                  blob=[np.frombuffer(b, np.uint8)
+                                                        for _, b in rows]))
+    rec.flush()
+    rec.disconnect()
+    back = read_events(old)
+    for got, want in zip(back, frames, strict=True):  # the 1 mm steps read back alike
+        assert got.rgb is None
+        np.testing.assert_array_equal(got.depth, want.depth)
+        np.testing.assert_array_equal(got.segmentation, want.segmentation)

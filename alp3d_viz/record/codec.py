@@ -1,4 +1,4 @@
-"""How a recording stores raw events (recording format 2).
+"""How a recording stores raw events (recording format 3).
 
 Each event is one row of the ``events`` entity: a ``json`` text with its fields and a
 ``blob`` of bytes. Arrays travel inside the JSON as dtype, shape and raw bytes, except the
@@ -7,11 +7,16 @@ pixels of camera frames (real and imagined), which go into the blob as encoded i
 * RGB as JPEG at quality :data:`JPEG_QUALITY` (lossless: PNG); a real frame's RGB that the
   recording also shows as a camera image is not stored twice: the event names that image's
   entity (``ref``) and the reader takes its JPEG at the event's index;
-* depth as a 16-bit PNG in steps of 1 mm (so within 0.5 mm), up to 65.535 m, beyond MuJoCo's
-  far plane here (lossless: the float32 values, zlib-compressed);
-* segmentation as a 16-bit PNG, always lossless.
+* depth in steps of 1 mm (so within 0.5 mm), up to 65.535 m, beyond MuJoCo's far plane
+  here, as uint16 differences along each row, zlib-compressed (``zdelta-mm``; lossless: the
+  float32 values, zlib-compressed);
+* segmentation as its int16 labels, zlib-compressed, always lossless.
 
-Format 1 (events as ``j:`` JSON, or ``z:`` zlib-compressed base64 JSON) is still read.
+zlib, unlike PNG's encoder, lets other threads run while it works, and at level 3 it takes a
+quarter of the time of the 16-bit PNGs of format 2 for about 25% more bytes.
+
+Formats 1 (events as ``j:`` JSON, or ``z:`` zlib-compressed base64 JSON) and 2 (depth and
+segmentation as 16-bit PNGs) are still read.
 """
 
 from __future__ import annotations
@@ -37,10 +42,11 @@ __all__ = ["FORMAT", "JPEG_QUALITY", "MissingImage", "decode_event", "encode_eve
 class MissingImage(ValueError):
     """A frame's RGB lives in a camera image the file does not hold (it was cut short)."""
 
-FORMAT = 2
+FORMAT = 3
 JPEG_QUALITY = 90
 _PIXELS = ("rgb", "depth", "segmentation")
 _DEPTH_STEP_M = 1e-3
+_ZLIB_LEVEL = 3
 
 
 def _png(a: NDArray[Any]) -> bytes:
@@ -58,13 +64,18 @@ def _encode_pixels(name: str, a: NDArray[Any], lossless: bool) -> tuple[str, byt
         if lossless:
             return "zlib", zlib.compress(np.ascontiguousarray(a).tobytes(), 6)
         steps = np.clip(np.rint(np.nan_to_num(a, nan=0.0) / _DEPTH_STEP_M), 0, 65535)
-        return "png-depth", _png(steps.astype(np.uint16))
-    return "png-seg", _png((a.astype(np.int32) + 32768).astype(np.uint16))
+        rows = np.diff(steps.astype(np.uint16), axis=-1, prepend=np.uint16(0))  # wraps: exact
+        return "zdelta-mm", zlib.compress(rows.tobytes(), _ZLIB_LEVEL)
+    return "zlib", zlib.compress(np.ascontiguousarray(a).tobytes(), _ZLIB_LEVEL)
 
 
 def _decode_pixels(codec: str, dtype: str, shape: list[int], data: bytes) -> NDArray[Any]:
     if codec == "zlib":
         return np.frombuffer(zlib.decompress(data), dtype=np.dtype(dtype)).reshape(shape).copy()
+    if codec == "zdelta-mm":
+        rows = np.frombuffer(zlib.decompress(data), dtype=np.uint16).reshape(shape)
+        steps = np.cumsum(rows, axis=-1, dtype=np.uint16)  # the same wrap-around, undone
+        return (steps.astype(np.float32) * np.float32(_DEPTH_STEP_M)).astype(np.dtype(dtype))
     img = np.array(Image.open(io.BytesIO(data)))
     if codec == "png-depth":
         img = img.astype(np.float32) * np.float32(_DEPTH_STEP_M)

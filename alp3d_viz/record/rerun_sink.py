@@ -14,11 +14,15 @@ global one). Entity layout::
     metrics/task/*, metrics/planner/*   best Q, distance, success; simulations per cycle
     log                         a text log of events
     events                      every event (JSON text, frames as encoded images), in order:
-                                the file alone rebuilds them (``record.codec``, format 2)
+                                the file alone rebuilds them (``record.codec``, format 3)
 
 Timelines: ``event`` (index of the event), ``simulation``, ``action``, ``step``, ``episode``.
 The recording is flushed at the end of every E3 step, so a crash or Ctrl-C leaves a file that
 rerun opens up to the last complete step.
+
+The translation runs on a thread of the sink's own (:class:`~alp3d_viz.record.threaded.
+ThreadedSink`), a planning cycle at a time, while the episode goes on; the episode waits for
+it only at the end of each step, until the step is on disk.
 """
 
 from __future__ import annotations
@@ -38,7 +42,6 @@ from alp3d_core.events import (
     ActionChosen,
     AnchorUpdated,
     Backups,
-    BaseSink,
     EpisodeEnded,
     EpisodeStarted,
     Event,
@@ -66,6 +69,7 @@ from alp3d_viz.record.scene_log import (
     log_tree,
     rgb255,
 )
+from alp3d_viz.record.threaded import ThreadedSink
 
 __all__ = ["CAMERA_IMAGES", "EVENTS_ENTITY", "RerunSink", "decision_text"]
 
@@ -91,8 +95,12 @@ def decision_text(e: ActionChosen) -> str:
             f"children; best other Q {best_other:.4f}" + (f". {note}" if note else ""))
 
 
-class RerunSink(BaseSink):
-    """Turns events into a rerun recording (see the module docstring)."""
+class RerunSink(ThreadedSink):
+    """Turns events into a rerun recording (see the module docstring), on a thread of its
+    own; :meth:`handle` returns at a step's end once the step is on disk."""
+
+    batched = _SEARCH_EVENTS
+    barriers = (StepEnded, EpisodeEnded)
 
     def __init__(self, rec: rr.RecordingStream, *, frames: bool = True,
                  imagined_every: int = 1, lossless: bool = False) -> None:
@@ -100,6 +108,7 @@ class RerunSink(BaseSink):
         frame (0: none); ``lossless``: store the frames' pixels exactly (PNG and zlib, not
         JPEG and 1 mm depth steps; see :mod:`alp3d_viz.record.codec`). Runs with the learned
         world model always store them exactly."""
+        super().__init__("alp3d-rrd")
         self.rec = rec
         self._lossless_asked = self._lossless = lossless
         self._rgb_refs: dict[int, str] = {}  # event index -> the camera image holding its RGB
@@ -131,12 +140,11 @@ class RerunSink(BaseSink):
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         rec.log(EVENTS_ENTITY, rr.AnyValues(format=FORMAT), static=True)
 
-    # -- the sink ----------------------------------------------------------------------------
-    def handle(self, event: Event) -> None:
-        """Translate one event."""
-        # While the planner searches, an event is only appended: the tree it describes is
-        # rebuilt, imagined frames are logged and everything is encoded once the arm moves
-        # (or a step ends), so that recording adds almost nothing to planning time.
+    # -- the sink (on its own thread: ThreadedSink) -------------------------------------------
+    def translate(self, event: Event) -> None:
+        """One event into the recording. While the planner searches, an event is only
+        appended: the tree it describes is rebuilt, imagined frames are logged and everything
+        is encoded once the arm moves (or a step ends)."""
         self._pending.append(event)
         if type(event) in _SEARCH_EVENTS:
             return
@@ -309,11 +317,12 @@ class RerunSink(BaseSink):
             columns=rr.AnyValues.columns(json=[t for t, _ in rows],
                                          blob=[np.frombuffer(b, np.uint8) for _, b in rows]))
 
-    def close(self) -> None:
+    def finish(self) -> None:
         """Flush everything and finish the file (writes its footer)."""
-        self._catch_up()
-        self._log_planning()
-        self._flush_events()
-        self.rec.flush()
-        self.rec.disconnect()
-
+        try:
+            self._catch_up()
+            self._log_planning()
+            self._flush_events()
+        finally:
+            self.rec.flush()
+            self.rec.disconnect()
