@@ -101,6 +101,7 @@ class RerunSink(ThreadedSink):
 
     batched = _SEARCH_EVENTS
     barriers = (StepEnded, EpisodeEnded)
+    quiet = (PlanningStarted, PlanningEnded)
 
     def __init__(self, rec: rr.RecordingStream, *, frames: bool = True,
                  imagined_every: int = 1, lossless: bool = False) -> None:

@@ -7,6 +7,7 @@ them later, on another thread, is safe.
 
 from __future__ import annotations
 
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from typing import ClassVar
 
@@ -27,12 +28,17 @@ class ThreadedSink(BaseSink):
 
     batched: ClassVar[frozenset[type[Event]]] = frozenset()
     barriers: ClassVar[tuple[type[Event], ...]] = ()
+    # The thread waits from an event of the first type to one of the second (the planner's
+    # search), so that its Python work does not take the GIL from the search.
+    quiet: ClassVar[tuple[type[Event], type[Event]] | None] = None
 
     def __init__(self, thread_name: str) -> None:
         self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix=thread_name)
         self._batch: list[Event] = []  # not yet handed to the thread
         self._failure: BaseException | None = None
         self._closed = False
+        self._loud = threading.Event()  # cleared while the caller is in a quiet stretch
+        self._loud.set()
 
     def translate(self, event: Event) -> None:
         """On the sink's thread: one event."""
@@ -46,6 +52,11 @@ class ThreadedSink(BaseSink):
         if self._failure is not None:
             raise self._failure
         self._batch.append(event)
+        if self.quiet is not None:
+            if type(event) is self.quiet[0]:
+                self._loud.clear()
+            elif type(event) is self.quiet[1]:
+                self._loud.set()
         if type(event) in self.batched:
             return
         batch, self._batch = self._batch, []
@@ -60,6 +71,7 @@ class ThreadedSink(BaseSink):
         if self._closed:
             return
         self._closed = True
+        self._loud.set()
         batch, self._batch = self._batch, []
         try:
             self._worker.submit(self._last, batch).result()
@@ -73,6 +85,7 @@ class ThreadedSink(BaseSink):
             return
         try:
             for event in events:
+                self._loud.wait()
                 self.translate(event)
         except BaseException as exc:  # raised in the caller's thread at its next event
             self._failure = exc
