@@ -16,7 +16,13 @@ import viser
 from alp3d_core import AgentConfig, MCTSConfig
 from alp3d_core.e3 import EpisodeRunner
 from alp3d_viz.live.app import LiveApp
-from alp3d_viz.live.tree_view import CHUNK, TreeOptions, TreeView, principal_variation
+from alp3d_viz.live.tree_view import (
+    CHUNK,
+    PATCH_MAX,
+    TreeOptions,
+    TreeView,
+    principal_variation,
+)
 from tests.browser import browser_context, free_port, wait_until
 
 pytestmark = pytest.mark.browser
@@ -175,17 +181,23 @@ def test_tree_view_sends_only_what_changed() -> None:
         assert first.chunks_sent == first.chunks_total > 10
         again = view.draw(snap, TreeOptions(), None)
         assert again.chunks_sent == 0 and again.bytes_sent < first.bytes_sent / 10
-        # One node's Q changes (not one drawn large, not on the principal variation): its
-        # chunk sends its colours alone.
+        # One node's Q changes (not one drawn large, not on the principal variation): one
+        # point is patched over its chunk, in the node's new colour.
         pv = set(principal_variation(snap))
         visited = np.nonzero(snap.alive & (snap.visits > 0))[0]
         order = visited[np.argsort(snap.q_value[visited])]
         node = next(int(n) for n in order[len(order) // 4:] if n not in pv)
         q = snap.q_value.copy()
         q[node] = np.nanmin(q[visited])
-        recoloured = dataclasses.replace(snap, q_value=q)
-        one = view.draw(recoloured, TreeOptions(), None)
-        assert one.chunks_sent == 1 and 0 < one.bytes_sent <= 3 * CHUNK, one
+        one = view.draw(dataclasses.replace(snap, q_value=q), TreeOptions(), None)
+        assert one.chunks_sent == 0 and one.bytes_sent == 9, one  # float16 xyz + rgb
+        # Many nodes of one chunk change: the chunk sends its colours instead of patches.
+        chunk = visited[visited // CHUNK == node // CHUNK]
+        assert chunk.size > PATCH_MAX
+        q[chunk] = np.nanmin(q[visited])
+        many = view.draw(dataclasses.replace(snap, q_value=q), TreeOptions(), None)
+        assert many.chunks_sent == 1, many
+        assert many.bytes_sent <= 3 * CHUNK + 9 * (chunk.size + 1), many
         shallow = view.draw(snap, TreeOptions(max_depth=1), None)
         assert shallow.nodes == 1 + len(snap.children(snap.root))
         runner.finish()

@@ -54,7 +54,8 @@ def table(r: dict[str, Any]) -> str:
         ("recording to .rrd: whole episode wall time", f(r.get("record_episode_slowdown"))
          + "x", "—", "", f"without real frames {f(r.get('record_episode_slowdown_no_frames'))}x;"
          f" MuJoCo WM with imagined frames {f(r.get('record_episode_slowdown_imagined'))}x; "
-         f"no recorder, only rendering the real RGB frames it records (MuJoCo, software GL): "
+         f"no recorder, only rendering the real RGB frames it records (light visual meshes, "
+         f"software GL, their own thread): "
          f"{f(r.get('record_episode_slowdown_frames_only'))}x"),
         ("simulations / wall second, live viser + browser", f(r["sink_ratio_viser"]) + "x",
          "—", "", f"playing at full speed, drawing, browser connected: "

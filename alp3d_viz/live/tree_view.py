@@ -7,16 +7,22 @@ What is drawn (all under ``/tree``):
   stable and only grow, so a chunk is sent again only when one of its points changed: a
   planning cycle touches the newest chunks, the chunks of nodes whose Q changed and those of
   nodes the root moved past. A node never moves, so a chunk whose nodes are the same sends
-  its colours alone;
+  nothing for colours within :data:`COLOUR_STEP` of what it shows; a node whose colour is
+  further off is *patched*: drawn again, a little larger, in its colour, over the chunk; a
+  chunk with more than :data:`PATCH_MAX` such nodes sends its colours instead;
 * the nodes created in the current cycle as small white points on top (only they are sent);
 * E3-O: nodes whose motion hits an obstacle as magenta diamonds (they score 0 and are never
   expanded);
-* a *focus* layer of larger points: the most-visited and the highest-Q nodes (at most
+* a *focus* layer of larger points: the most-visited and the highest-Q nodes (at least
   :data:`FOCUS` each), so the busy and the promising regions stand out among thousands;
 * edges only where they carry meaning: the principal variation (white), the chosen action
-  (gold), the edges into the most-visited nodes (at most :data:`EDGES`), and around the
+  (gold), the edges into the most-visited nodes (at least :data:`EDGES`), and around the
   selected node its parent and children. In software WebGL a few thousand line segments cost
   seconds; points are nearly free.
+
+The focus points and the top edges are sticky (a node drawn stays while it ranks within
+twice the count, so nodes swapping places around the cut change nothing) and split into
+:data:`BUCKETS` layers by node id, so that a change resends one small layer, not all.
 
 Picking is exact and independent of what is drawn: a click's ray is tested against every
 visible node (the nearest within a small angle wins). Reads
@@ -36,24 +42,22 @@ from numpy.typing import NDArray
 
 from alp3d_core.planning import TreeSnapshot
 from alp3d_viz.colors import BLOCKED, GOLD, q_colors
+from alp3d_viz.live.tree_query import TreeOptions, pick_node, principal_variation, visible_nodes
 
-__all__ = ["CHUNK", "EDGES", "FOCUS", "DrawStats", "TreeOptions", "TreeView", "pick_node",
-           "principal_variation", "visible_nodes"]
+__all__ = ["BUCKETS", "CHUNK", "COLOUR_STEP", "EDGES", "FOCUS", "PATCH_MAX", "DrawStats",
+           "TreeOptions", "TreeView", "pick_node", "principal_variation", "visible_nodes"]
 
-CHUNK = 256  # node ids per base point cloud
+CHUNK = 64  # node ids per base point cloud
 FOCUS = 128  # most-visited and highest-Q nodes drawn large
 EDGES = 128  # edges into the most-visited nodes
+BUCKETS = 64  # focus points, edges and patches are drawn in this many layers, by node id
+PATCH_MAX = CHUNK // 8  # more recoloured nodes than this in a chunk: it sends its colours
 POINT_M = 0.009  # base point size (m): visible at the default zoom
+# Colours shown may lag the Q they encode by this much per channel (of 255): a cycle's
+# backups move the Q of thousands of nodes a little, and resending each chunk they touch
+# would cost more than everything else a redraw sends. 12 is about 1/20 of viridis's range.
+COLOUR_STEP = 12
 I64 = NDArray[np.int64]
-
-
-@dataclass(frozen=True)
-class TreeOptions:
-    """What the user chose to see."""
-
-    min_visits: int = 0
-    whole_tree: bool = True  # False: only nodes created in the current cycle (and the root)
-    max_depth: int | None = None  # below the root; None: every depth
 
 
 @dataclass(frozen=True)
@@ -67,59 +71,27 @@ class DrawStats:
     bytes_full: int  # what sending the whole tree would have cost
 
 
-def principal_variation(snap: TreeSnapshot) -> list[int]:
-    """Root, then the max-Q child again and again: the line the planner believes in."""
-    path = [snap.root]
-    children = _children_index(snap)
-    while True:
-        kids = [k for k in children.get(path[-1], []) if snap.visits[k] > 0]
-        if not kids:
-            return path
-        path.append(max(kids, key=lambda k: (snap.q_value[k], snap.visits[k])))
+def _off(shown: NDArray[np.uint8], colors: NDArray[np.uint8]) -> NDArray[np.bool_]:
+    """(N,) which points showing ``shown`` should show ``colors`` instead: some channel is off
+    by more than :data:`COLOUR_STEP` (a node's first visit always is)."""
+    if shown.shape != colors.shape:
+        return np.ones(len(colors), dtype=bool)
+    diff = np.abs(shown.astype(np.int16) - colors.astype(np.int16))
+    return diff.max(axis=1, initial=0) > COLOUR_STEP
 
 
-def _children_index(snap: TreeSnapshot) -> dict[int, list[int]]:
-    out: dict[int, list[int]] = {}
-    alive = np.nonzero(snap.alive)[0]
-    for i, p in zip(alive.tolist(), snap.parent[alive].tolist()):
-        if p >= 0:
-            out.setdefault(p, []).append(i)
-    return out
+def _sticky(shown: I64, rankings: tuple[I64, ...], k: int) -> I64:
+    """Sorted ids to draw of a top-k layer: the top ``k`` of every ranking, and of what is
+    shown already, whatever still ranks within the top ``2k`` of one of them. Nodes swapping
+    places around rank k then leave the layer as it was, instead of resending it."""
+    top = np.unique(np.concatenate([r[:k] for r in rankings]))
+    near = np.unique(np.concatenate([r[:2 * k] for r in rankings]))
+    return np.union1d(top, np.intersect1d(shown, near))
 
 
-def visible_nodes(snap: TreeSnapshot, opts: TreeOptions) -> I64:
-    """Ids of the nodes to draw under the options (the root always)."""
-    mask = snap.alive.copy()
-    if not opts.whole_tree:
-        mask &= snap.created_cycle == snap.cycle
-    mask &= snap.visits >= opts.min_visits
-    if opts.max_depth is not None:
-        mask &= (snap.depth - snap.depth[snap.root]) <= opts.max_depth
-    mask[snap.root] = True
-    return np.nonzero(mask)[0]
-
-
-def pick_node(snap: TreeSnapshot, nodes: I64, origin: NDArray[np.float64],
-              direction: NDArray[np.float64], tolerance_rad: float = 0.015,
-              radius: float = 0.006) -> int | None:
-    """The node nearest a click ray: within ``tolerance_rad`` of it as seen from the camera
-    (or ``radius`` metres), the most central first, then the nearest."""
-    if nodes.size == 0:
-        return None
-    d = direction / np.linalg.norm(direction)
-    rel = snap.tcp[nodes] - origin
-    t = rel @ d
-    dist = np.linalg.norm(rel - np.outer(t, d), axis=1)
-    ok = (t > 0) & ((dist < radius) | (dist < tolerance_rad * np.maximum(t, 1e-9)))
-    if not ok.any():
-        return None
-    cand = np.nonzero(ok)[0]
-    best = cand[np.lexsort((t[cand], dist[cand] / t[cand]))[0]]
-    return int(nodes[best])
-
-
-def _cloud_bytes(n: int) -> int:
-    return n * (3 * 2 + 3)  # float16 positions, uint8 colours
+def _cloud_bytes(n: int, *, one_colour: bool = False) -> int:
+    # float16 positions; uint8 colours, one per point or one for the cloud
+    return n * 3 * 2 + (3 if one_colour else n * 3)
 
 
 def _colour_bytes(n: int) -> int:
@@ -138,8 +110,13 @@ class TreeView:
         self.on_pick = on_pick
         self._drawn: I64 = np.zeros(0, dtype=np.int64)
         self._snap: TreeSnapshot | None = None
-        # chunk -> (digest of its node ids, digest of its colours, its cloud)
-        self._chunks: dict[int, tuple[bytes, bytes, viser.PointCloudHandle]] = {}
+        # chunk -> (digest of its node ids, the colours it shows, its cloud)
+        self._chunks: dict[int, tuple[bytes, NDArray[np.uint8], viser.PointCloudHandle]] = {}
+        # The focus nodes and edge children drawn, and what each focus bucket shows.
+        self._focus_set: I64 = np.zeros(0, dtype=np.int64)
+        self._edge_set: I64 = np.zeros(0, dtype=np.int64)
+        self._focus_shown: dict[int, tuple[I64, NDArray[np.uint8]]] = {}
+        self._patches_shown: dict[int, tuple[I64, NDArray[np.uint8]]] = {}
         self._layer_digest: dict[str, bytes] = {}
         self._q_seen: tuple[float, float] | None = None  # Q range of this episode so far
         self.last = DrawStats(0, 0, 0, 0, 0)
@@ -160,6 +137,9 @@ class TreeView:
             handle.remove()
         self._chunks.clear()
         self._layer_digest.clear()
+        self._focus_set = self._edge_set = np.zeros(0, dtype=np.int64)
+        self._focus_shown.clear()
+        self._patches_shown.clear()
         self._q_seen = None
 
     def draw(self, snap: TreeSnapshot, opts: TreeOptions, chosen: int | None,
@@ -173,6 +153,8 @@ class TreeView:
         bounds: list[int] = (np.searchsorted(chunk_of, np.arange(int(chunk_of[-1]) + 2)).tolist()
                              if ids.size else [])
         wanted = set()
+        patched: list[I64] = []  # nodes whose chunk shows a colour off by more than a step
+        patch_cols: list[NDArray[np.uint8]] = []
         for k in range(len(bounds) - 1):
             lo, hi = int(bounds[k]), int(bounds[k + 1])
             if lo == hi:
@@ -181,56 +163,68 @@ class TreeView:
             members, cols = ids[lo:hi], colors[lo:hi]
             # A node's position never changes: the same members mean the same points.
             who = hashlib.blake2b(members.tobytes(), digest_size=16).digest()
-            hue = hashlib.blake2b(cols.tobytes(), digest_size=16).digest()
             old = self._chunks.get(k)
             if old is not None and old[0] == who:
-                if old[1] != hue:  # only colours changed (Q, a first visit): send them alone
+                # Only colours changed. A few nodes off: they are patched over the chunk;
+                # many: the chunk sends its colours (and needs no patches).
+                off = _off(old[1], cols)
+                if np.count_nonzero(off) > PATCH_MAX:
                     old[2].colors = cols
-                    self._chunks[k] = (who, hue, old[2])
+                    self._chunks[k] = (who, cols, old[2])
                     sent += _colour_bytes(hi - lo)
                     chunks_sent += 1
+                    off[:] = False
+                patched.append(members[off])
+                patch_cols.append(cols[off])
                 continue
             handle = self.server.scene.add_point_cloud(  # replaces the chunk's old cloud
                 f"/tree/nodes/c{k}", snap.tcp[members].astype(np.float16), cols,
                 point_size=POINT_M, point_shape="circle", precision="float16",
                 point_shading="flat")
-            self._chunks[k] = (who, hue, handle)
+            self._chunks[k] = (who, cols, handle)
             sent += _cloud_bytes(hi - lo)
             chunks_sent += 1
         for k in set(self._chunks) - wanted:
             self._chunks.pop(k)[2].remove()
-        chunk_bytes = sent
-        sent += self._layers(snap, ids, colors, chosen, selected)
-        full = _cloud_bytes(ids.size) + sent - chunk_bytes  # every chunk, the same layers
-        self.last = DrawStats(int(ids.size), chunks_sent, len(wanted), sent, full)
+        sent += self._bucketed(
+            "/tree/patches", snap, np.concatenate([np.zeros(0, np.int64), *patched]),
+            np.concatenate([np.zeros((0, 3), np.uint8), *patch_cols]), self._patches_shown,
+            point_size=POINT_M * 1.2, shading="flat")
+        layers_sent, layers_full = self._layers(snap, ids, colors, chosen, selected)
+        # What sending everything would cost: every chunk and every layer in full.
+        full = _cloud_bytes(ids.size) + layers_full
+        self.last = DrawStats(int(ids.size), chunks_sent, len(wanted), sent + layers_sent, full)
         return self.last
 
     def _layers(self, snap: TreeSnapshot, ids: I64, colors: NDArray[np.uint8],
-                chosen: int | None, selected: int | None) -> int:
-        """The small layers redrawn every time: focus, new nodes, edges. Returns bytes."""
-        sent = self._draw_focus(snap, ids, colors)
+                chosen: int | None, selected: int | None) -> tuple[int, int]:
+        """The layers over the chunks: focus, new and blocked nodes, edges. Returns (bytes
+        sent, bytes of all of them in full)."""
+        sent, full = self._draw_focus(snap, ids, colors)
         new = ids[snap.created_cycle[ids] == snap.cycle]
         if 0 < new.size <= ids.size // 2:  # when most nodes are new, marking them says nothing
             pts = snap.tcp[new].astype(np.float16)
+            full += _cloud_bytes(new.size, one_colour=True)
             if not self._unchanged("/tree/new", pts):
                 self.server.scene.add_point_cloud(
                     "/tree/new", pts, (255, 255, 255), point_size=POINT_M * 0.45,
                     point_shape="circle", precision="float16", point_shading="flat")
-                sent += _cloud_bytes(new.size)
+                sent += _cloud_bytes(new.size, one_colour=True)
         else:
             self._empty("/tree/new")
         blocked = ids[snap.blocked[ids]]
         if blocked.size:
             pts = snap.tcp[blocked].astype(np.float16)
+            full += _cloud_bytes(blocked.size, one_colour=True)
             if not self._unchanged("/tree/blocked", pts):
                 self.server.scene.add_point_cloud(
                     "/tree/blocked", pts, BLOCKED, point_size=POINT_M * 2.2,
                     point_shape="diamond", precision="float16", point_shading="flat")
-                sent += _cloud_bytes(blocked.size)
+                sent += _cloud_bytes(blocked.size, one_colour=True)
         else:
             self._empty("/tree/blocked")
-        sent += self._draw_edges(snap, ids, chosen, selected)
-        return sent
+        edges_sent, edges_full = self._draw_edges(snap, ids, chosen, selected)
+        return sent + edges_sent, full + edges_full
 
     def _colors(self, snap: TreeSnapshot, ids: I64) -> NDArray[np.uint8]:
         """Q colours on a range that only widens within an episode, so that one new value
@@ -263,40 +257,66 @@ class TreeView:
             self.server.scene.add_frame(name, show_axes=False)
         return 0
 
-    def _draw_focus(self, snap: TreeSnapshot, ids: I64, colors: NDArray[np.uint8]) -> int:
+    def _draw_focus(self, snap: TreeSnapshot, ids: I64,
+                    colors: NDArray[np.uint8]) -> tuple[int, int]:
         visited = ids[snap.visits[ids] > 0]
-        if visited.size == 0:
-            return self._empty("/tree/focus")
-        by_visits = visited[np.argsort(-snap.visits[visited], kind="stable")[:FOCUS]]
-        by_q = visited[np.argsort(-snap.q_value[visited], kind="stable")[:FOCUS]]
-        focus = np.union1d(by_visits, by_q)
-        pos = np.searchsorted(ids, focus)
-        pts = snap.tcp[focus].astype(np.float16)
-        if self._unchanged("/tree/focus", pts, colors[pos]):
-            return 0
-        self.server.scene.add_point_cloud(
-            "/tree/focus", pts, colors[pos],
-            point_size=POINT_M * 1.9, point_shape="circle", precision="float16",
-            point_shading="gradient")
-        return _cloud_bytes(focus.size)
+        by_visits = visited[np.argsort(-snap.visits[visited], kind="stable")]
+        by_q = visited[np.argsort(-snap.q_value[visited], kind="stable")]
+        focus = _sticky(self._focus_set, (by_visits, by_q), FOCUS)
+        self._focus_set = focus
+        cols = colors[np.searchsorted(ids, focus)]
+        sent = self._bucketed("/tree/focus", snap, focus, cols, self._focus_shown,
+                              point_size=POINT_M * 1.9, shading="gradient")
+        return sent, _cloud_bytes(focus.size)
+
+    def _bucketed(self, prefix: str, snap: TreeSnapshot, nodes: I64,
+                  colors: NDArray[np.uint8], shown: dict[int, tuple[I64, NDArray[np.uint8]]],
+                  *, point_size: float, shading: str) -> int:
+        """Points of ``nodes`` (sorted) in :data:`BUCKETS` clouds by node id; a cloud is sent
+        only when its nodes changed or a colour is off by more than a step. Returns bytes."""
+        sent = 0
+        for b in range(BUCKETS):
+            mine = nodes % BUCKETS == b
+            members, c = nodes[mine], colors[mine]
+            old = shown.get(b)
+            if old is not None and np.array_equal(old[0], members) and not _off(old[1], c).any():
+                continue
+            shown[b] = (members, c)
+            name = f"{prefix}/b{b}"
+            self._layer_digest.pop(name, None)
+            if members.size == 0:
+                self._empty(name)
+                continue
+            self.server.scene.add_point_cloud(
+                name, snap.tcp[members].astype(np.float16), c, point_size=point_size,
+                point_shape="circle", precision="float16", point_shading=shading)  # type: ignore[arg-type]
+            sent += _cloud_bytes(members.size)
+        return sent
 
     def _draw_edges(self, snap: TreeSnapshot, ids: I64, chosen: int | None,
-                    selected: int | None) -> int:
+                    selected: int | None) -> tuple[int, int]:
         shown = np.zeros(snap.size, dtype=bool)
         shown[ids] = True
         child = ids[snap.parent[ids] >= 0]
-        child = child[shown[snap.parent[child]]]
-        top = child[np.argsort(-snap.visits[child], kind="stable")[:EDGES]]
-        top = top[snap.visits[top] > 0]
-        sent = self._segments("/tree/edges", snap, snap.parent[top], top, (190, 190, 190), 1.5)
+        child = child[shown[snap.parent[child]] & (snap.visits[child] > 0)]
+        ranked = child[np.argsort(-snap.visits[child], kind="stable")]
+        top = _sticky(self._edge_set, (ranked,), EDGES)
+        self._edge_set = top
+        sent, full = 0, _segment_bytes(int(top.size))
+        for b in range(BUCKETS):
+            into = top[top % BUCKETS == b]
+            sent += self._segments(f"/tree/edges/b{b}", snap, snap.parent[into], into,
+                                   (190, 190, 190), 1.5)
         pv = principal_variation(snap)
         cut = next((k for k, n in enumerate(pv) if not shown[n]), len(pv))
         pv = pv[:cut]  # the filters hide its deeper part: no edge into a hidden node
         sent += self._segments("/tree/principal_variation", snap, np.array(pv[:-1]),
                                np.array(pv[1:]), (255, 255, 255), 3.0)
+        full += _segment_bytes(len(pv) - 1)
         if chosen is not None and chosen >= 0 and chosen < snap.size:
             sent += self._segments("/tree/chosen", snap, np.array([snap.root]),
                                    np.array([chosen]), GOLD, 7.0)
+            full += _segment_bytes(1)
         else:
             self._empty("/tree/chosen")
         near: list[tuple[int, int]] = []
@@ -306,9 +326,9 @@ class TreeView:
                 near.append((p, selected))
             near += [(selected, int(k)) for k in snap.children(selected) if shown[k]]
         a = np.array([e[0] for e in near], dtype=np.int64)
-        b = np.array([e[1] for e in near], dtype=np.int64)
-        sent += self._segments("/tree/selected_edges", snap, a, b, GOLD, 2.5)
-        return sent
+        b_ = np.array([e[1] for e in near], dtype=np.int64)
+        sent += self._segments("/tree/selected_edges", snap, a, b_, GOLD, 2.5)
+        return sent, full + _segment_bytes(len(near))
 
     def _segments(self, name: str, snap: TreeSnapshot, a: I64, b: I64,
                   color: tuple[int, int, int], width: float) -> int:
