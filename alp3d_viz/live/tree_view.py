@@ -22,7 +22,8 @@ What is drawn (all under ``/tree``):
 
 The focus points and the top edges are sticky (a node drawn stays while it ranks within
 twice the count, so nodes swapping places around the cut change nothing) and split into
-:data:`BUCKETS` layers by node id, so that a change resends one small layer, not all.
+layers by node id (about two nodes a layer, at most :data:`BUCKETS`), so that a change
+resends one small layer, not all.
 
 Picking is exact and independent of what is drawn: a click's ray is tested against every
 visible node (the nearest within a small angle wins). Reads
@@ -50,7 +51,7 @@ __all__ = ["BUCKETS", "CHUNK", "COLOUR_STEP", "EDGES", "FOCUS", "PATCH_MAX", "Dr
 CHUNK = 64  # node ids per base point cloud
 FOCUS = 128  # most-visited and highest-Q nodes drawn large
 EDGES = 128  # edges into the most-visited nodes
-BUCKETS = 64  # focus points, edges and patches are drawn in this many layers, by node id
+BUCKETS = 64  # at most this many layers for the focus points, edges and patches, by node id
 PATCH_MAX = CHUNK // 8  # more recoloured nodes than this in a chunk: it sends its colours
 POINT_M = 0.009  # base point size (m): visible at the default zoom
 # Colours shown may lag the Q they encode by this much per channel (of 255): a cycle's
@@ -89,6 +90,27 @@ def _sticky(shown: I64, rankings: tuple[I64, ...], k: int) -> I64:
     return np.union1d(top, np.intersect1d(shown, near))
 
 
+def _edges_around(snap: TreeSnapshot, shown: NDArray[np.bool_],
+                  selected: int | None) -> tuple[I64, I64]:
+    """(parents, children) of the drawn edges at the selected node: into it and out of it."""
+    near: list[tuple[int, int]] = []
+    if selected is not None and selected < snap.size and shown[selected]:
+        p = int(snap.parent[selected])
+        if p >= 0 and shown[p]:
+            near.append((p, selected))
+        near += [(selected, int(k)) for k in snap.children(selected) if shown[k]]
+    return (np.array([e[0] for e in near], dtype=np.int64),
+            np.array([e[1] for e in near], dtype=np.int64))
+
+
+def _split_count(before: int, n: int) -> int:
+    """How many layers to split ``n`` items of a layer into: about two items a layer, a power
+    of two up to :data:`BUCKETS`, kept while within a factor of two of that (a layer whose size
+    wobbles is not reshuffled each time). A change of the count resends the layer whole."""
+    want = min(BUCKETS, 1 << max(0, (max(n, 1) // 2).bit_length() - 1))
+    return before if want // 2 <= before <= want * 2 else want
+
+
 def _cloud_bytes(n: int, *, one_colour: bool = False) -> int:
     # float16 positions; uint8 colours, one per point or one for the cloud
     return n * 3 * 2 + (3 if one_colour else n * 3)
@@ -117,6 +139,7 @@ class TreeView:
         self._edge_set: I64 = np.zeros(0, dtype=np.int64)
         self._focus_shown: dict[int, tuple[I64, NDArray[np.uint8]]] = {}
         self._patches_shown: dict[int, tuple[I64, NDArray[np.uint8]]] = {}
+        self._nb: dict[str, int] = {}  # layers each bucketed layer is split into now
         self._layer_digest: dict[str, bytes] = {}
         self._q_seen: tuple[float, float] | None = None  # Q range of this episode so far
         self.last = DrawStats(0, 0, 0, 0, 0)
@@ -136,10 +159,15 @@ class TreeView:
         for _, _, handle in self._chunks.values():
             handle.remove()
         self._chunks.clear()
+        for prefix, nb in self._nb.items():  # the split layers go empty
+            for b in range(nb):
+                self._layer_digest.pop(f"{prefix}/b{b}", None)
+                self._empty(f"{prefix}/b{b}")
         self._layer_digest.clear()
         self._focus_set = self._edge_set = np.zeros(0, dtype=np.int64)
         self._focus_shown.clear()
         self._patches_shown.clear()
+        self._nb.clear()
         self._q_seen = None
 
     def draw(self, snap: TreeSnapshot, opts: TreeOptions, chosen: int | None,
@@ -269,14 +297,24 @@ class TreeView:
                               point_size=POINT_M * 1.9, shading="gradient")
         return sent, _cloud_bytes(focus.size)
 
+    def _bucket_count(self, prefix: str, n: int) -> tuple[int, int]:
+        """(layers to split ``n`` items of a layer into now, layers it had)."""
+        before = self._nb.get(prefix, 1)
+        self._nb[prefix] = _split_count(before, n)
+        return self._nb[prefix], before
+
     def _bucketed(self, prefix: str, snap: TreeSnapshot, nodes: I64,
                   colors: NDArray[np.uint8], shown: dict[int, tuple[I64, NDArray[np.uint8]]],
                   *, point_size: float, shading: str) -> int:
         """Points of ``nodes`` (sorted) in :data:`BUCKETS` clouds by node id; a cloud is sent
         only when its nodes changed or a colour is off by more than a step. Returns bytes."""
-        sent = 0
-        for b in range(BUCKETS):
-            mine = nodes % BUCKETS == b
+        sent, nb, before = 0, *self._bucket_count(prefix, nodes.size)
+        for b in range(nb, before):  # fewer layers than before: empty the others
+            shown.pop(b, None)
+            self._layer_digest.pop(f"{prefix}/b{b}", None)
+            self._empty(f"{prefix}/b{b}")
+        for b in range(nb):
+            mine = nodes % nb == b
             members, c = nodes[mine], colors[mine]
             old = shown.get(b)
             if old is not None and np.array_equal(old[0], members) and not _off(old[1], c).any():
@@ -303,8 +341,9 @@ class TreeView:
         top = _sticky(self._edge_set, (ranked,), EDGES)
         self._edge_set = top
         sent, full = 0, _segment_bytes(int(top.size))
-        for b in range(BUCKETS):
-            into = top[top % BUCKETS == b]
+        nb, before = self._bucket_count("/tree/edges", top.size)
+        for b in range(max(nb, before)):
+            into = top[top % nb == b] if b < nb else top[:0]
             sent += self._segments(f"/tree/edges/b{b}", snap, snap.parent[into], into,
                                    (190, 190, 190), 1.5)
         pv = principal_variation(snap)
@@ -319,16 +358,9 @@ class TreeView:
             full += _segment_bytes(1)
         else:
             self._empty("/tree/chosen")
-        near: list[tuple[int, int]] = []
-        if selected is not None and selected < snap.size and shown[selected]:
-            p = int(snap.parent[selected])
-            if p >= 0 and shown[p]:
-                near.append((p, selected))
-            near += [(selected, int(k)) for k in snap.children(selected) if shown[k]]
-        a = np.array([e[0] for e in near], dtype=np.int64)
-        b_ = np.array([e[1] for e in near], dtype=np.int64)
+        a, b_ = _edges_around(snap, shown, selected)
         sent += self._segments("/tree/selected_edges", snap, a, b_, GOLD, 2.5)
-        return sent, full + _segment_bytes(len(near))
+        return sent, full + _segment_bytes(a.size)
 
     def _segments(self, name: str, snap: TreeSnapshot, a: I64, b: I64,
                   color: tuple[int, int, int], width: float) -> int:
