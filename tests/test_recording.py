@@ -228,6 +228,27 @@ def test_a_failure_on_the_recorders_thread_reaches_the_episode(tmp_path: Path) -
     sink.close()  # closing again does nothing
 
 
+def test_a_recorder_left_open_mid_search_does_not_hold_the_exit(tmp_path: Path) -> None:
+    # The recorder's thread waits while the planner searches; a process that never ends the
+    # search (nor closes the sink) must still exit.
+    script = f"""
+import numpy as np, rerun as rr
+from alp3d_core.events import StepStarted
+from alp3d_viz.record.rerun_sink import RerunSink
+rec = rr.RecordingStream("alp3d", recording_id="open")
+rec.save({str(tmp_path / "open.rrd")!r})
+sink = RerunSink(rec, frames=False, imagined_every=0)
+sink._loud.clear()  # inside a search that never ends
+for step in (1, 2):
+    sink.handle(StepStarted(step=step, goal_label="A", memory_required=False,
+                            goal_true=np.zeros(3)))
+"""
+    done = subprocess.run([sys.executable, "-c", script], check=False, timeout=120,
+                          capture_output=True,
+                          env={**os.environ, "MUJOCO_GL": "egl"})
+    assert done.returncode == 0, done.stderr.decode()[-2000:]
+
+
 def test_events_of_another_alp3d_version_are_refused_by_name(tmp_path: Path) -> None:
 
 

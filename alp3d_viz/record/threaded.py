@@ -15,6 +15,8 @@ from alp3d_core.events import BaseSink, Event
 
 __all__ = ["ThreadedSink"]
 
+_QUIET_WAIT_S = 0.1  # the longest the thread waits for a search to end, per event
+
 
 class ThreadedSink(BaseSink):
     """Events go to :meth:`translate` on the sink's thread, in the order they came.
@@ -85,7 +87,10 @@ class ThreadedSink(BaseSink):
             return
         try:
             for event in events:
-                self._loud.wait()
+                # At most a short wait: a caller whose search never ends (it failed, or it
+                # was left unclosed mid-cycle) must not hold the thread, nor the exit, forever.
+                if not self._loud.is_set():
+                    self._loud.wait(_QUIET_WAIT_S)
                 self.translate(event)
         except BaseException as exc:  # raised in the caller's thread at its next event
             self._failure = exc
