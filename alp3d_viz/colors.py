@@ -10,7 +10,7 @@ from numpy.typing import NDArray
 __all__ = ["BLOCKED", "GOLD", "UNVISITED", "legend_html", "q_colors"]
 
 GOLD = (245, 158, 11)
-UNVISITED = (150, 150, 150)
+UNVISITED = (200, 200, 200)  # light: unvisited nodes recede behind the visited ones
 BLOCKED = (220, 40, 220)  # E3-O: blocked nodes (magenta: no target or plate has it)
 
 

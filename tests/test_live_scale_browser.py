@@ -16,6 +16,7 @@ import viser
 from alp3d_core import AgentConfig, MCTSConfig
 from alp3d_core.e3 import EpisodeRunner
 from alp3d_viz.live.app import LiveApp
+from alp3d_viz.live.tree_marks import SIZE_BANDS, dotted, size_scale
 from alp3d_viz.live.tree_view import (
     CHUNK,
     PATCH_MAX,
@@ -191,15 +192,51 @@ def test_tree_view_sends_only_what_changed() -> None:
         q[node] = np.nanmin(q[visited])
         one = view.draw(dataclasses.replace(snap, q_value=q), TreeOptions(), None)
         assert one.chunks_sent == 0 and one.bytes_sent == 9, one  # float16 xyz + rgb
-        # Many nodes of one chunk change: the chunk sends its colours instead of patches.
-        chunk = visited[visited // CHUNK == node // CHUNK]
-        assert chunk.size > PATCH_MAX
+        # Many nodes of one chunk change: the chunk sends its colours instead of patches. (A
+        # chunk off the principal variation, which would be redrawn too.)
+        pv_chunks = {n // CHUNK for n in pv}
+        chunk = next(c for c in (visited[visited // CHUNK == k] for k in
+                                 np.unique(visited // CHUNK)[::-1] if k not in pv_chunks)
+                     if c.size > PATCH_MAX)
         q[chunk] = np.nanmin(q[visited])
         many = view.draw(dataclasses.replace(snap, q_value=q), TreeOptions(), None)
         assert many.chunks_sent == 1, many
         assert many.bytes_sent <= 3 * CHUNK + 9 * (chunk.size + 1), many
+        # Edges are dots: besides the chosen action's one line, no line segments at all.
+        lines: list[int] = []
+        add_lines = server.scene.add_line_segments
+        server.scene.add_line_segments = lambda name, pts, *a, **k: (  # type: ignore[method-assign]
+            lines.append(len(pts)), add_lines(name, pts, *a, **k))[1]
+        view.reset()
+        view.draw(snap, TreeOptions(), chosen=int(snap.children(snap.root)[0]), selected=node)
+        assert lines == [1], lines
         shallow = view.draw(snap, TreeOptions(max_depth=1), None)
         assert shallow.nodes == 1 + len(snap.children(snap.root))
         runner.finish()
     finally:
         server.stop()
+
+
+def test_edges_are_rows_of_dots_between_their_nodes() -> None:
+    a = np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]])
+    b = np.array([[0.1, 0.0, 0.0], [1.0, 1.0, 1.001]])
+    dots = dotted(a, b, 0.02)
+    first, second = dots[:-1], dots[-1:]
+    assert len(first) == 5 and len(second) == 1  # at most the spacing apart; at least one
+    np.testing.assert_allclose(np.diff(first[:, 0]), 0.1 / 6)
+    assert 0 < first[:, 0].min() and first[:, 0].max() < 0.1  # not on the nodes themselves
+    np.testing.assert_allclose(second, [[1.0, 1.0, 1.0005]])
+    assert dotted(a[:0], b[:0], 0.02).shape == (0, 3)
+
+
+def test_points_shrink_as_the_tree_grows_and_hold_near_a_bound() -> None:
+    scales = [scale for _, scale in SIZE_BANDS]
+    assert scales == sorted(scales, reverse=True)
+    (small_n, small), (_, mid), (_, large) = SIZE_BANDS
+    assert size_scale(None, 100) == small and size_scale(None, 10_000) == large
+    # Near a bound the size held stays (a size that wobbles does not resend every point) ...
+    assert size_scale(small, small_n + 100) == small
+    assert size_scale(mid, small_n - 100) == mid
+    # ... and changes once the tree is well past it.
+    assert size_scale(small, small_n * 2) == mid
+    assert size_scale(large, small_n // 2) == small

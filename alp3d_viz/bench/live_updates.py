@@ -1,16 +1,16 @@
 """How fast the live debugger answers a click, in ``alp3d bench``: from a click on "Step one
-planning cycle" in headless chromium to the status line showing the new cycle in the page, on
-trees of about 100, 1,000 and 10,000 nodes, with the bytes each redraw sent; and the floor,
-a bare viser server replacing a point cloud of the same size on a click.
+planning cycle" in headless chromium until the page shows the new cycle in its status line and
+has drawn the frame after it, on trees of about 100, 1,000 and 10,000 nodes, with the bytes
+each redraw sent; and the floor, a bare viser server replacing a point cloud of the same size
+on a click, timed the same way (:func:`~alp3d_viz.bench.chromium.click_until_shown`).
 
 The status line is sent after the tree in the same redraw, and the browser applies messages
-in order, so when the page shows the new status it has the new tree too.
+in order, so the frame drawn after the new status shows the new tree too.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import functools
 import os
 import statistics
 import time
@@ -22,7 +22,7 @@ import viser
 from playwright.sync_api import Page
 
 from alp3d_core import AgentConfig, MCTSConfig
-from alp3d_viz.bench.chromium import CHROMIUM, free_port, page_text, wait_until
+from alp3d_viz.bench.chromium import CHROMIUM, click_until_shown, free_port, page_text, wait_until
 from alp3d_viz.bench.chromium import page as chromium_page
 from alp3d_viz.live.app import LiveApp
 
@@ -41,10 +41,6 @@ def _wait(predicate: Callable[[], bool], timeout: float = 120.0, every: float = 
     return wait_until(predicate, timeout, every)
 
 
-def _shows(page: Page, text: str) -> bool:
-    return text in page_text(page)
-
-
 def _live_size(page: Page, app: LiveApp, depth: int, build_sims: int,
                reps: int) -> dict[str, Any]:
     base = dataclasses.replace(app.session.config, mcts=MCTSConfig(
@@ -60,10 +56,7 @@ def _live_size(page: Page, app: LiveApp, depth: int, build_sims: int,
             base.mcts, budget_sims=TIMED_SIMS)))
         assert _wait(lambda: "cycle 1 done" in page_text(page), every=0.05)
         time.sleep(0.5)  # let the page settle
-        t = time.perf_counter()
-        page.get_by_text("Step one planning cycle").click()
-        assert _wait(lambda: "cycle 2 done" in page_text(page), every=0.005)
-        times.append((time.perf_counter() - t) * 1e3)
+        times.append(click_until_shown(page, "Step one planning cycle", "cycle 2 done"))
         stats = app.tree.last
         sent.append(stats.bytes_sent)
         full.append(stats.bytes_full)
@@ -95,10 +88,7 @@ def _floor(page: Page, n: int, reps: int) -> float:
         times = []
         for k in range(1, reps + 1):
             time.sleep(0.5)
-            t = time.perf_counter()
-            page.get_by_text("Replace the cloud").click()
-            assert _wait(functools.partial(_shows, page, f"round {k}"), every=0.005)
-            times.append((time.perf_counter() - t) * 1e3)
+            times.append(click_until_shown(page, "Replace the cloud", f"round {k}"))
         return statistics.median(times)
     finally:
         server.stop()

@@ -75,6 +75,13 @@ class LiveApp:
         # Shadows are the largest cost of a frame in software WebGL (no GPU): seconds per
         # change of the scene.
         self.server.scene.configure_default_lights(cast_shadow=False)
+        if not detailed_robot:
+            # The next largest is image-based lighting: sampling the environment map for every
+            # pixel of the arm costs about 0.1 s a frame there. A sky light does for the plain
+            # collision meshes; the visual meshes' materials want the environment.
+            self.server.scene.configure_environment_map(None)
+            self.server.scene.add_light_hemisphere("/lights/sky", sky_color=(255, 255, 255),
+                                                   ground_color=(120, 120, 120), intensity=2.0)
         position, look_at = frame_camera(target_box(self.scene))
         self.server.initial_camera.position = position
         self.server.initial_camera.look_at = look_at

@@ -10,7 +10,8 @@ from numpy.typing import NDArray
 
 from alp3d_core.planning import TreeSnapshot
 
-__all__ = ["TreeOptions", "pick_node", "principal_variation", "visible_nodes"]
+__all__ = ["TreeOptions", "edges_around", "focus_nodes", "line_shown", "pick_node",
+           "principal_variation", "sticky", "top_edges", "visible_nodes"]
 
 I64 = NDArray[np.int64]
 
@@ -73,3 +74,50 @@ def pick_node(snap: TreeSnapshot, nodes: I64, origin: NDArray[np.float64],
     cand = np.nonzero(ok)[0]
     best = cand[np.lexsort((t[cand], dist[cand] / t[cand]))[0]]
     return int(nodes[best])
+
+
+def sticky(shown: I64, rankings: tuple[I64, ...], k: int) -> I64:
+    """Sorted ids to draw of a top-k layer: the top ``k`` of every ranking, and of what is
+    shown already, whatever still ranks within the top ``2k`` of one of them. Nodes swapping
+    places around rank k then leave the layer as it was, instead of resending it."""
+    top = np.unique(np.concatenate([r[:k] for r in rankings]))
+    near = np.unique(np.concatenate([r[:2 * k] for r in rankings]))
+    return np.union1d(top, np.intersect1d(shown, near))
+
+
+def edges_around(snap: TreeSnapshot, shown: NDArray[np.bool_],
+                 selected: int | None) -> tuple[I64, I64]:
+    """(parents, children) of the drawn edges at the selected node: into it and out of it."""
+    near: list[tuple[int, int]] = []
+    if selected is not None and selected < snap.size and shown[selected]:
+        p = int(snap.parent[selected])
+        if p >= 0 and shown[p]:
+            near.append((p, selected))
+        near += [(selected, int(k)) for k in snap.children(selected) if shown[k]]
+    return (np.array([e[0] for e in near], dtype=np.int64),
+            np.array([e[1] for e in near], dtype=np.int64))
+
+
+def focus_nodes(snap: TreeSnapshot, ids: I64, before: I64, k: int) -> I64:
+    """The nodes drawn large: the ``k`` most-visited and the ``k`` highest-Q of ``ids``, and
+    of ``before``, those still near the top (:func:`sticky`)."""
+    visited = ids[snap.visits[ids] > 0]
+    by_visits = visited[np.argsort(-snap.visits[visited], kind="stable")]
+    by_q = visited[np.argsort(-snap.q_value[visited], kind="stable")]
+    return sticky(before, (by_visits, by_q), k)
+
+
+def top_edges(snap: TreeSnapshot, ids: I64, shown: NDArray[np.bool_], before: I64,
+              k: int) -> I64:
+    """Children of the edges into the ``k`` most-visited shown nodes (:func:`sticky`)."""
+    child = ids[snap.parent[ids] >= 0]
+    child = child[shown[snap.parent[child]] & (snap.visits[child] > 0)]
+    return sticky(before, (child[np.argsort(-snap.visits[child], kind="stable")],), k)
+
+
+def line_shown(snap: TreeSnapshot, shown: NDArray[np.bool_]) -> tuple[I64, I64]:
+    """(parents, children) of the principal variation's edges, up to its first node hidden
+    by the filters (no edge into a hidden node)."""
+    pv = principal_variation(snap)
+    cut = next((k for k, n in enumerate(pv) if not shown[n]), len(pv))
+    return np.array(pv[:cut - 1], np.int64), np.array(pv[1:cut], np.int64)
