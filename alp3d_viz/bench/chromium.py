@@ -12,7 +12,8 @@ from contextlib import contextmanager
 
 from playwright.sync_api import Page, ViewportSize, sync_playwright
 
-__all__ = ["CHROMIUM", "FLAGS", "click_until_shown", "free_port", "page", "page_text", "wait_until"]
+__all__ = ["CHROMIUM", "FLAGS", "click_until_shown", "free_port", "page", "page_text", "wait_shown",
+           "wait_until", "watch_for"]
 
 CHROMIUM = os.environ.get("ALP3D_CHROMIUM", "/usr/bin/chromium")
 FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
@@ -47,27 +48,41 @@ def page_text(p: Page) -> str:
     return str(p.evaluate("document.body.textContent"))
 
 
-# Sets a flag once the page's text contains ``expected`` and the frame after that has been drawn
-# (two animation frames: the first runs before the paint that shows the change). It watches
-# mutations instead of polling the page's text from outside, which on a large page would
-# keep the browser's main thread busy and slow what it measures.
-_WATCH = """(expected) => {
+# Sets a flag once the page's text contains ``expected`` (and no longer ``gone``, when given)
+# and the frame after that has been drawn (two animation frames: the first runs before the
+# paint that shows the change). It watches mutations instead of polling the page's text from
+# outside, which on a large page would keep the browser's main thread busy and slow what it
+# measures.
+_WATCH = """([expected, gone]) => {
   window.__alp3dShown = false;
   const drawn = () => requestAnimationFrame(() => requestAnimationFrame(() => {
     window.__alp3dShown = true; }));
   const watch = new MutationObserver(() => {
-    if (document.body.textContent.includes(expected)) { watch.disconnect(); drawn(); } });
+    const text = document.body.textContent;
+    if (text.includes(expected) && (gone === null || !text.includes(gone))) {
+      watch.disconnect(); drawn(); } });
   watch.observe(document.body, {subtree: true, childList: true, characterData: true});
 }"""
+
+
+def watch_for(p: Page, expected: str, gone: str | None = None) -> None:
+    """Start watching the page for ``expected`` to show (and ``gone`` to go); see
+    :func:`wait_shown`."""
+    p.evaluate(_WATCH, [expected, gone])
+
+
+def wait_shown(p: Page, timeout_s: float = 120.0) -> None:
+    """Wait until what :func:`watch_for` watches for shows and the frame after it is drawn."""
+    p.wait_for_function("window.__alp3dShown", polling="raf", timeout=timeout_s * 1e3)
 
 
 def click_until_shown(p: Page, label: str, expected: str, timeout_s: float = 120.0) -> float:
     """Milliseconds from a click on the element with text ``label`` until the page shows
     ``expected`` and has drawn the frame after it."""
-    p.evaluate(_WATCH, expected)
+    watch_for(p, expected)
     t = time.perf_counter()
     p.get_by_text(label).click()
-    p.wait_for_function("window.__alp3dShown", polling="raf", timeout=timeout_s * 1e3)
+    wait_shown(p, timeout_s)
     return (time.perf_counter() - t) * 1e3
 
 

@@ -1,6 +1,7 @@
 """How fast ``alp3d inspect`` answers, in ``alp3d bench``: on a recording, from a click on a
-step or back button (or a move of the scrub bar) in headless chromium to the page's status
-line showing the new position."""
+step or back button (or a move of the scrub bar) in headless chromium until the page's status
+line shows the new position and the frame after it is drawn (as the live figures are timed:
+:func:`~alp3d_viz.bench.chromium.click_until_shown`)."""
 
 from __future__ import annotations
 
@@ -11,7 +12,14 @@ from typing import Any
 
 from playwright.sync_api import Page
 
-from alp3d_viz.bench.chromium import CHROMIUM, free_port, page_text, wait_until
+from alp3d_viz.bench.chromium import (
+    CHROMIUM,
+    free_port,
+    page_text,
+    wait_shown,
+    wait_until,
+    watch_for,
+)
 from alp3d_viz.bench.chromium import page as chromium_page
 from alp3d_viz.live.app import LiveApp
 from alp3d_viz.record.rrd_io import read_events
@@ -35,21 +43,23 @@ RETRIES: list[int] = []  # scrub entries the page did not deliver and that were 
 
 
 def _timed(page: Page, app: LiveApp, act: Any) -> float:
-    """Milliseconds from ``act()`` to the page showing the session's new status. An entry
-    the server never receives (the page busy redrawing) is sent again after 10 s, counted
-    in RETRIES; the time then includes the wait."""
+    """Milliseconds from ``act()`` until the page shows the session's new position in its
+    status line and has drawn the frame after it. An entry the server never receives (the
+    page busy redrawing) is sent again after 10 s, counted in RETRIES; the time then includes
+    the wait."""
     before = app.session.status()
+    # The status line is written last in a redraw: once the page shows it, it shows the rest.
+    watch_for(page, " of ", gone=f"· event {_position(app)} of ")
     t = time.perf_counter()
     act()
-    if not wait_until(lambda: app.session.status() != before, every=0.002, timeout=10):
+    if not wait_until(lambda: app.session.status() != before, every=0.005, timeout=10):
         RETRIES.append(1)
         act()
-    assert wait_until(lambda: app.session.status() != before, every=0.002, timeout=60)
-    # The status line is written last in a redraw: once the page shows it, it shows the rest.
-    assert wait_until(lambda: _shown(app) in page_text(page) and app.session.status() != before
-                 and f"event {_position(app)} of " in _shown(app), every=0.005,
-                 timeout=60)
-    return (time.perf_counter() - t) * 1e3
+    assert wait_until(lambda: app.session.status() != before, every=0.005, timeout=60)
+    wait_shown(page, timeout_s=60)
+    ms = (time.perf_counter() - t) * 1e3
+    assert f"event {_position(app)} of " in page_text(page), _shown(app)
+    return ms
 
 
 _WATCH_LONG_TASKS = """() => { window.__alp3dLast = performance.now();
