@@ -10,6 +10,7 @@ from alp3d_core.e3.targets import EpisodeTargets, sample_targets
 from alp3d_core.frames import SEG_LABELS
 from alp3d_core.robot import Simulator
 from alp3d_core.robot.bridge import KinematicBridge
+from alp3d_core.robot.meshes import body_collision_meshes, body_visual_meshes
 from alp3d_core.robot.scene import LABELS, E3Scene
 
 
@@ -70,3 +71,22 @@ def test_targets_depend_only_on_seed_and_episode(scene: E3Scene, bridge: Kinemat
     for k in LABELS:
         np.testing.assert_array_equal(a.positions[k], b.positions[k])
     assert any(not np.allclose(a.positions[k], c.positions[k]) for k in LABELS)
+
+
+def test_recording_meshes_are_the_visual_meshes_in_their_colours(scene: E3Scene) -> None:
+    visual = {m.name: m for m in body_visual_meshes(scene)}
+    collision = {m.name: m for m in body_collision_meshes(scene)}
+    assert set(visual) == set(collision)
+    assert 5_000 < sum(len(m.faces) for m in visual.values()) < 15_000
+    for name, v in visual.items():
+        c = collision[name]
+        # The same part in the same (body) frame: the boxes around them agree within 2 cm.
+        np.testing.assert_allclose(v.vertices.min(0), c.vertices.min(0), atol=0.02, err_msg=name)
+        np.testing.assert_allclose(v.vertices.max(0), c.vertices.max(0), atol=0.02, err_msg=name)
+        assert v.vertex_rgb is not None and v.vertex_rgb.shape == (len(v.vertices), 3)
+        assert v.faces.min() >= 0 and v.faces.max() < len(v.vertices)
+    colours = np.unique(np.concatenate([v.vertex_rgb for v in visual.values()
+                                        if v.vertex_rgb is not None]), axis=0)
+    assert (colours.min(axis=1) > 220).any() and (colours.max(axis=1) < 80).any()  # white, black
+    with pytest.raises(ValueError, match="keep"):
+        body_visual_meshes(scene, 0.0)

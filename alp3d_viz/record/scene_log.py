@@ -11,7 +11,7 @@ from alp3d_core.config import SceneConfig
 from alp3d_core.events import ActionChosen
 from alp3d_core.planning import TreeSnapshot
 from alp3d_core.robot import E3Scene
-from alp3d_core.robot.meshes import ARM_BODIES, body_collision_meshes, vertex_normals
+from alp3d_core.robot.meshes import ARM_BODIES, body_visual_meshes, vertex_normals
 from alp3d_viz.colors import BLOCKED, GOLD, q_colors
 from alp3d_viz.framing import frame_camera
 
@@ -52,13 +52,14 @@ def rgb255(rgba: tuple[float, ...]) -> list[int]:
 
 
 def log_robot_meshes(rec: rr.RecordingStream, scene: E3Scene) -> None:
-    """The arm's collision meshes in the Panda's colours, shaded (vertex normals), once per
-    recording (static), one entity per body. The visual meshes (136k triangles) would take
-    about 3 MB of every file; these take a tenth of that."""
-    for mesh in body_collision_meshes(scene):
+    """The arm's visual meshes (light copies, about 9,000 triangles) in their materials'
+    colours, shaded (vertex normals), once per recording (static), one entity per body.
+    The full visual meshes (136k triangles) would take about 3 MB of every file; these take
+    about 0.25 MB."""
+    for mesh in body_visual_meshes(scene):
         rec.log(f"world/robot/{mesh.name}/mesh", rr.Mesh3D(
             vertex_positions=mesh.vertices, triangle_indices=mesh.faces.astype(np.uint32),
-            vertex_normals=vertex_normals(mesh), albedo_factor=[*mesh.rgb, 255]), static=True)
+            vertex_normals=vertex_normals(mesh), vertex_colors=mesh.vertex_rgb), static=True)
 
 
 def log_body_poses(rec: rr.RecordingStream, scene: E3Scene, data: mujoco.MjData,
