@@ -16,7 +16,7 @@ import viser
 from alp3d_core import AgentConfig, MCTSConfig
 from alp3d_core.e3 import EpisodeRunner
 from alp3d_viz.live.app import LiveApp
-from alp3d_viz.live.tree_marks import SIZE_BANDS, dotted, size_scale
+from alp3d_viz.live.tree_marks import POINT_M, SIZE_BANDS, dotted, size_scale
 from alp3d_viz.live.tree_view import (
     CHUNK,
     PATCH_MAX,
@@ -210,8 +210,16 @@ def test_tree_view_sends_only_what_changed() -> None:
         view.reset()
         view.draw(snap, TreeOptions(), chosen=int(snap.children(snap.root)[0]), selected=node)
         assert lines == [1], lines
+        # Thinned out by a filter, a large tree keeps its small points.
+        sizes: list[float] = []
+        add_cloud = server.scene.add_point_cloud
+        server.scene.add_point_cloud = lambda name, *a, **k: (  # type: ignore[method-assign]
+            sizes.append(k["point_size"]) if name.startswith("/tree/nodes/") else None,
+            add_cloud(name, *a, **k))[1]
         shallow = view.draw(snap, TreeOptions(max_depth=1), None)
         assert shallow.nodes == 1 + len(snap.children(snap.root))
+        large = size_scale(None, int(snap.alive.sum()))
+        assert large < 1.0 and sizes and set(sizes) == {POINT_M * large}, sizes
         runner.finish()
     finally:
         server.stop()

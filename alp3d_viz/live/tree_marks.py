@@ -24,7 +24,7 @@ DOT_SPACING = 1.5  # dots of an edge are this many dot sizes apart at most
 
 
 def size_scale(before: float | None, n: int) -> float:
-    """The scale of the point sizes for a tree of ``n`` visible nodes (see :data:`SIZE_BANDS`),
+    """The scale of the point sizes for a tree of ``n`` live nodes (see :data:`SIZE_BANDS`),
     kept at ``before`` while ``n`` is within a quarter of that band."""
     lo = 0
     for hi, scale in SIZE_BANDS:
