@@ -182,9 +182,7 @@ class TreeView:
              selected: int | None = None) -> DrawStats:
         """Redraw from a snapshot, sending only what changed."""
         ids = visible_nodes(snap, opts)
-        # The size follows the whole tree, not what the filters leave: thinned out, a large
-        # tree keeps its small points, and the marks over them stand out.
-        scale = size_scale(self._scale, int(np.count_nonzero(snap.alive)))
+        scale = size_scale(self._scale, int(np.count_nonzero(snap.alive)))  # not filtered
         if scale != self._scale and self._scale is not None:  # every point is redrawn
             q_seen = self._q_seen
             self.reset()
