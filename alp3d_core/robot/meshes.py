@@ -10,6 +10,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import mujoco
@@ -43,28 +44,19 @@ class BodyMesh:
     vertex_rgb: NDArray[np.uint8] | None = None  # (V, 3) per vertex, where parts differ
 
 
-def body_collision_meshes(scene: E3Scene) -> list[BodyMesh]:
-    """The collision meshes (geom group 3) of every arm body, merged per body."""
-    m = scene.model
-    out = []
-    for name in ARM_BODIES:
-        b = m.body(name).id
-        verts, faces, offset = [], [], 0
-        for g in range(m.ngeom):
-            if m.geom_bodyid[g] != b or m.geom_group[g] != 3 or \
-                    m.geom_type[g] != mujoco.mjtGeom.mjGEOM_MESH:
-                continue
-            mid = m.geom_dataid[g]
-            va, vn = m.mesh_vertadr[mid], m.mesh_vertnum[mid]
-            fa, fn = m.mesh_faceadr[mid], m.mesh_facenum[mid]
-            verts.append(_geom_in_body(m, g, m.mesh_vert[va:va + vn]))
-            faces.append(m.mesh_face[fa:fa + fn] + offset)
-            offset += vn
-        if verts:
-            rgb = (76, 76, 76) if name in _DARK else (234, 234, 239)
-            out.append(BodyMesh(name, b, np.concatenate(verts).astype(np.float32),
-                                np.concatenate(faces).astype(np.int32), rgb))
-    return out
+def _body_geoms(model: mujoco.MjModel, body: int, group: int
+                ) -> Iterator[tuple[int, NDArray[np.float64], NDArray[np.int32]]]:
+    """(geom id, its mesh's vertices, its faces) of every mesh geom of ``group`` on
+    ``body``."""
+    m = model
+    for g in range(m.ngeom):
+        if m.geom_bodyid[g] != body or m.geom_group[g] != group or \
+                m.geom_type[g] != mujoco.mjtGeom.mjGEOM_MESH:
+            continue
+        mid = m.geom_dataid[g]
+        va, vn = m.mesh_vertadr[mid], m.mesh_vertnum[mid]
+        fa, fn = m.mesh_faceadr[mid], m.mesh_facenum[mid]
+        yield g, m.mesh_vert[va:va + vn], m.mesh_face[fa:fa + fn]
 
 
 def _geom_in_body(model: mujoco.MjModel, g: int, vertices: NDArray[np.floating]
@@ -73,6 +65,28 @@ def _geom_in_body(model: mujoco.MjModel, g: int, vertices: NDArray[np.floating]
     R = np.zeros(9)
     mujoco.mju_quat2Mat(R, model.geom_quat[g])
     return np.asarray(vertices, np.float64) @ R.reshape(3, 3).T + model.geom_pos[g]
+
+
+def _merged(name: str, body: int, parts: list[tuple[NDArray[np.float64], NDArray[np.int32]]],
+            vertex_rgb: list[NDArray[np.uint8]] | None = None) -> BodyMesh:
+    """One body's mesh from its parts (vertices in the body frame, faces), in order."""
+    offsets = np.cumsum([0] + [len(v) for v, _ in parts[:-1]])
+    rgb = (76, 76, 76) if name in _DARK else (234, 234, 239)
+    return BodyMesh(name, body, np.concatenate([v for v, _ in parts]).astype(np.float32),
+                    np.concatenate([f + o for (_, f), o in zip(parts, offsets)]).astype(np.int32),
+                    rgb, None if vertex_rgb is None else np.concatenate(vertex_rgb))
+
+
+def body_collision_meshes(scene: E3Scene) -> list[BodyMesh]:
+    """The collision meshes (geom group 3) of every arm body, merged per body."""
+    m = scene.model
+    out = []
+    for name in ARM_BODIES:
+        b = m.body(name).id
+        parts = [(_geom_in_body(m, g, v), f) for g, v, f in _body_geoms(m, b, 3)]
+        if parts:
+            out.append(_merged(name, b, parts))
+    return out
 
 
 def body_visual_meshes(scene: E3Scene, keep: float = RECORDING_KEEP) -> list[BodyMesh]:
@@ -84,27 +98,15 @@ def body_visual_meshes(scene: E3Scene, keep: float = RECORDING_KEEP) -> list[Bod
     out = []
     for name in ARM_BODIES:
         b = m.body(name).id
-        verts, faces, colours, offset = [], [], [], 0
-        for g in range(m.ngeom):
-            if m.geom_bodyid[g] != b or m.geom_group[g] != LITE_GROUP or \
-                    m.geom_type[g] != mujoco.mjtGeom.mjGEOM_MESH:
-                continue
-            mid = m.geom_dataid[g]
-            va, vn = m.mesh_vertadr[mid], m.mesh_vertnum[mid]
-            fa, fn = m.mesh_faceadr[mid], m.mesh_facenum[mid]
-            v, f = m.mesh_vert[va:va + vn], m.mesh_face[fa:fa + fn]
+        parts, colours = [], []
+        for g, v, f in _body_geoms(m, b, LITE_GROUP):
             if keep < 1.0:
                 v, f = decimate(v, f, keep)
             rgba = m.mat_rgba[m.geom_matid[g]] if m.geom_matid[g] >= 0 else m.geom_rgba[g]
-            verts.append(_geom_in_body(m, g, v))
-            faces.append(np.asarray(f) + offset)
+            parts.append((_geom_in_body(m, g, v), f))
             colours.append(np.tile(np.round(255 * rgba[:3]).astype(np.uint8), (len(v), 1)))
-            offset += len(v)
-        if verts:
-            rgb = (76, 76, 76) if name in _DARK else (234, 234, 239)
-            out.append(BodyMesh(name, b, np.concatenate(verts).astype(np.float32),
-                                np.concatenate(faces).astype(np.int32), rgb,
-                                np.concatenate(colours)))
+        if parts:
+            out.append(_merged(name, b, parts, colours))
     return out
 
 

@@ -126,11 +126,6 @@ def _widened(seen: tuple[float, float] | None,
     return (lo, hi) if seen is None else (min(lo, seen[0]), max(hi, seen[1]))
 
 
-def _dots_bytes(snap: TreeSnapshot, a: I64, b: I64, size: float) -> int:
-    n = len(dotted(snap.tcp[a], snap.tcp[b], size * DOT_SPACING)) if a.size else 0
-    return cloud_bytes(n, one_colour=True) if n else 0
-
-
 class TreeView:
     """Draws snapshots under ``/tree``; calls ``on_pick(node_id)`` when a node is clicked."""
 
@@ -345,15 +340,16 @@ class TreeView:
         shown = np.zeros(snap.size, dtype=bool)
         shown[ids] = True
         top = self._edge_set = top_edges(snap, ids, shown, self._edge_set, EDGES)
-        sent, full = 0, _dots_bytes(snap, snap.parent[top], top, EDGE_DOT_M)
         nb, before = self._bucket_count("/tree/edges", top.size)
-        for b in range(max(nb, before)):
-            into = top[top % nb == b] if b < nb else top[:0]
-            sent += self._dots(f"/tree/edges/b{b}", snap, snap.parent[into], into,
-                               EDGE_RGB, EDGE_DOT_M)
-        pv_a, pv_b = line_shown(snap, shown)
-        sent += self._dots("/tree/principal_variation", snap, pv_a, pv_b, PV_RGB, PV_DOT_M)
-        full += _dots_bytes(snap, pv_a, pv_b, PV_DOT_M)
+        dots = [self._dots(f"/tree/edges/b{b}", snap, snap.parent[into], into, EDGE_RGB,
+                           EDGE_DOT_M)
+                for b in range(max(nb, before))
+                for into in [top[top % nb == b] if b < nb else top[:0]]]
+        dots.append(self._dots("/tree/principal_variation", snap, *line_shown(snap, shown),
+                               PV_RGB, PV_DOT_M))
+        dots.append(self._dots("/tree/selected_edges", snap,
+                               *edges_around(snap, shown, selected), GOLD, PV_DOT_M))
+        sent, full = sum(d[0] for d in dots), sum(d[1] for d in dots)
         if chosen is not None and chosen >= 0 and chosen < snap.size:
             # One solid line: the decision itself (a single segment costs little).
             pts = snap.tcp[[snap.root, chosen]][None].astype(np.float32)
@@ -364,19 +360,19 @@ class TreeView:
             full += segment_bytes(1)
         else:
             self._empty("/tree/chosen")
-        a, b_ = edges_around(snap, shown, selected)
-        sent += self._dots("/tree/selected_edges", snap, a, b_, GOLD, PV_DOT_M)
-        return sent, full + _dots_bytes(snap, a, b_, PV_DOT_M)
+        return sent, full
 
     def _dots(self, name: str, snap: TreeSnapshot, a: I64, b: I64,
-              color: tuple[int, int, int], size: float) -> int:
-        """Edges a -> b as rows of dots (see :func:`dotted`). Returns bytes sent."""
+              color: tuple[int, int, int], size: float) -> tuple[int, int]:
+        """Edges a -> b as rows of dots (see :func:`dotted`). Returns (bytes sent, bytes of
+        the layer in full)."""
         if a.size == 0:
-            return self._empty(name)
+            return self._empty(name), 0
         pts = dotted(snap.tcp[a], snap.tcp[b], size * DOT_SPACING).astype(np.float16)
+        full = cloud_bytes(len(pts), one_colour=True)
         if self._unchanged(name, pts, np.array(color)):
-            return 0
+            return 0, full
         self.server.scene.add_point_cloud(name, pts, color, point_size=size,
                                           point_shape="circle", precision="float16",
                                           point_shading="flat")
-        return cloud_bytes(len(pts), one_colour=True)
+        return full, full

@@ -89,8 +89,7 @@ class ThreadedSink(BaseSink):
             for event in events:
                 # At most a short wait: a caller whose search never ends (it failed, or it
                 # was left unclosed mid-cycle) must not hold the thread, nor the exit, forever.
-                if not self._loud.is_set():
-                    self._loud.wait(_QUIET_WAIT_S)
+                self._loud.wait(_QUIET_WAIT_S)  # at once when no search runs
                 self.translate(event)
         except BaseException as exc:  # raised in the caller's thread at its next event
             self._failure = exc
