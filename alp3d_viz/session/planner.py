@@ -226,9 +226,11 @@ class PlannerSession(Waitable):
             if self._step_until is not None and point in STOPS[self._step_until]:
                 self._step_until = None
                 self._paused_reason = f"stepped one {point}"
-            # While playing, a UI's own cadence is enough; a step that ends wants its redraw
-            # now (at a simulation, once its snapshot is published, below).
-            if self.on_point is not None and not self._playing and point != "simulation":
+            # Only a stop wants its redraw now (at a simulation, once its snapshot is
+            # published, below); on the way there, as while playing, a UI's own cadence is
+            # enough and leaves the interpreter to the planner.
+            if (self.on_point is not None and not self._playing and self._step_until is None
+                    and point != "simulation"):
                 self.on_point()
             published = runner is None
             while not self._stop and not self._restart and not self._fast_forward and not (
