@@ -9,11 +9,12 @@ import tempfile
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass
 
 from playwright.sync_api import Page, ViewportSize, sync_playwright
 
-__all__ = ["CHROMIUM", "FLAGS", "click_until_shown", "free_port", "page", "page_text", "wait_shown",
-           "wait_until", "watch_for"]
+__all__ = ["CHROMIUM", "FLAGS", "Shown", "click_until_shown", "free_port", "page", "page_text",
+           "wait_shown", "wait_until", "watch_for"]
 
 CHROMIUM = os.environ.get("ALP3D_CHROMIUM", "/usr/bin/chromium")
 FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
@@ -48,42 +49,71 @@ def page_text(p: Page) -> str:
     return str(p.evaluate("document.body.textContent"))
 
 
-# Sets a flag once the page's text contains ``expected`` (and no longer ``gone``, when given)
-# and the frame after that has been drawn (two animation frames: the first runs before the
-# paint that shows the change). It watches mutations instead of polling the page's text from
-# outside, which on a large page would keep the browser's main thread busy and slow what it
-# measures.
+# In the page: remembers when the first input event arrives (a pointer press or the Enter
+# key: a click, or an entry committed), then, once the page's text contains ``expected`` (and
+# no longer ``gone``, when given), when the frame after that change has been drawn (two
+# animation frames: the first runs before the paint that shows the change). Both times are
+# the page's own clock, the input's from the event's time stamp (when it was made, not when a
+# busy page got round to it). Watching mutations from inside, instead of polling the text
+# from outside, keeps the measuring off the page's main thread.
 _WATCH = """([expected, gone]) => {
-  window.__alp3dShown = false;
+  const w = window.__alp3dWatch = {input: null, text: null, shown: null};
+  const input = (e) => {
+    if (w.input === null && (e.type === 'pointerdown' || e.key === 'Enter')) {
+      w.input = e.timeStamp; } };
+  const opts = {capture: true};
+  document.addEventListener('pointerdown', input, opts);
+  document.addEventListener('keydown', input, opts);
   const drawn = () => requestAnimationFrame(() => requestAnimationFrame(() => {
-    window.__alp3dShown = true; }));
+    w.shown = performance.now();
+    document.removeEventListener('pointerdown', input, opts);
+    document.removeEventListener('keydown', input, opts); }));
   const watch = new MutationObserver(() => {
     const text = document.body.textContent;
     if (text.includes(expected) && (gone === null || !text.includes(gone))) {
-      watch.disconnect(); drawn(); } });
+      w.text = performance.now(); watch.disconnect(); drawn(); } });
   watch.observe(document.body, {subtree: true, childList: true, characterData: true});
 }"""
 
 
-def watch_for(p: Page, expected: str, gone: str | None = None) -> None:
-    """Start watching the page for ``expected`` to show (and ``gone`` to go); see
-    :func:`wait_shown`."""
+@dataclass(frozen=True)
+class Shown:
+    """How long a change took to show, in milliseconds."""
+
+    ms: float  # the page's clock: the input event until the frame after the change is drawn
+    text_ms: float  # the same clock: the input event until the text changed
+    outside_ms: float  # this process's clock around Playwright's calls, which adds its own
+    # work on both ends (finding the element, waiting for it to hold still, polling for the
+    # flag, the round trips)
+
+
+def watch_for(p: Page, expected: str, gone: str | None = None) -> float:
+    """Start watching the page for an input and then ``expected`` to show (and ``gone`` to
+    go); see :func:`wait_shown`. Returns this process's clock (perf_counter seconds)."""
     p.evaluate(_WATCH, [expected, gone])
+    return time.perf_counter()
 
 
-def wait_shown(p: Page, timeout_s: float = 120.0) -> None:
-    """Wait until what :func:`watch_for` watches for shows and the frame after it is drawn."""
-    p.wait_for_function("window.__alp3dShown", polling="raf", timeout=timeout_s * 1e3)
+def wait_shown(p: Page, since: float, timeout_s: float = 120.0) -> Shown:
+    """Wait until what :func:`watch_for` (which returned ``since``) watches for shows and the
+    frame after it is drawn."""
+    p.wait_for_function("window.__alp3dWatch.shown !== null", polling="raf",
+                        timeout=timeout_s * 1e3)
+    outside = (time.perf_counter() - since) * 1e3
+    watch = p.evaluate("window.__alp3dWatch")
+    if watch["input"] is None:
+        raise RuntimeError("the change showed, but no click or Enter key reached the page "
+                           "before it: nothing to time it from")
+    start = float(watch["input"])
+    return Shown(float(watch["shown"]) - start, float(watch["text"]) - start, outside)
 
 
-def click_until_shown(p: Page, label: str, expected: str, timeout_s: float = 120.0) -> float:
-    """Milliseconds from a click on the element with text ``label`` until the page shows
+def click_until_shown(p: Page, label: str, expected: str, timeout_s: float = 120.0) -> Shown:
+    """How long from a click on the element with text ``label`` until the page shows
     ``expected`` and has drawn the frame after it."""
-    watch_for(p, expected)
-    t = time.perf_counter()
+    since = watch_for(p, expected)
     p.get_by_text(label).click()
-    wait_shown(p, timeout_s)
-    return (time.perf_counter() - t) * 1e3
+    return wait_shown(p, since, timeout_s)
 
 
 def wait_until(predicate: Callable[[], bool], timeout: float = 60.0, every: float = 0.02) -> bool:

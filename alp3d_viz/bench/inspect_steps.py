@@ -1,6 +1,7 @@
 """How fast ``alp3d inspect`` answers, in ``alp3d bench``: on a recording, from a click on a
-step or back button (or a move of the scrub bar) in headless chromium until the page's status
-line shows the new position and the frame after it is drawn (as the live figures are timed:
+step or back button (or an entry in the scrub bar committed with Enter) in headless chromium
+until the page's status line shows the new position and the frame after it is drawn, by the
+page's own clock (as the live figures are timed:
 :func:`~alp3d_viz.bench.chromium.click_until_shown`)."""
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from playwright.sync_api import Page
 
 from alp3d_viz.bench.chromium import (
     CHROMIUM,
+    Shown,
     free_port,
     page_text,
     wait_shown,
@@ -42,24 +44,22 @@ def _shown(app: LiveApp) -> str:
 RETRIES: list[int] = []  # scrub entries the page did not deliver and that were sent again
 
 
-def _timed(page: Page, app: LiveApp, act: Any) -> float:
-    """Milliseconds from ``act()`` until the page shows the session's new position in its
+def _timed(page: Page, app: LiveApp, act: Any) -> Shown:
+    """How long from ``act()``'s input until the page shows the session's new position in its
     status line and has drawn the frame after it. An entry the server never receives (the
     page busy redrawing) is sent again after 10 s, counted in RETRIES; the time then includes
     the wait."""
     before = app.session.status()
     # The status line is written last in a redraw: once the page shows it, it shows the rest.
-    watch_for(page, " of ", gone=f"· event {_position(app)} of ")
-    t = time.perf_counter()
+    since = watch_for(page, " of ", gone=f"· event {_position(app)} of ")
     act()
     if not wait_until(lambda: app.session.status() != before, every=0.005, timeout=10):
         RETRIES.append(1)
         act()
     assert wait_until(lambda: app.session.status() != before, every=0.005, timeout=60)
-    wait_shown(page, timeout_s=60)
-    ms = (time.perf_counter() - t) * 1e3
+    shown = wait_shown(page, since, timeout_s=60)
     assert f"event {_position(app)} of " in page_text(page), _shown(app)
-    return ms
+    return shown
 
 
 _WATCH_LONG_TASKS = """() => { window.__alp3dLast = performance.now();
@@ -96,8 +96,8 @@ def inspect_steps(path: Path = SAMPLE) -> dict[str, Any]:
     # As `alp3d inspect` opens it: paused after the first planning cycle.
     app = LiveApp(session.config, port=free_port(), session=session, start_playing=False,
                   first_cycle=True)
-    steps: list[float] = []
-    scrubs: list[float] = []
+    steps: list[Shown] = []
+    scrubs: list[Shown] = []
     try:
         with chromium_page() as page:
             t0 = time.perf_counter()
@@ -126,10 +126,14 @@ def inspect_steps(path: Path = SAMPLE) -> dict[str, Any]:
                 time.sleep(0.3)
     finally:
         app.close()
-    return {"inspect_step_ms_each": [round(x) for x in steps],
-            "inspect_scrub_ms_each": [round(x) for x in scrubs],
-            "inspect_step_ms": statistics.median(steps), "inspect_step_ms_max": max(steps),
-            "inspect_scrub_ms": statistics.median(scrubs), "inspect_scrub_ms_max": max(scrubs),
+    step_ms, scrub_ms = [x.ms for x in steps], [x.ms for x in scrubs]
+    return {"inspect_step_ms_each": [round(x) for x in step_ms],
+            "inspect_scrub_ms_each": [round(x) for x in scrub_ms],
+            "inspect_step_ms": statistics.median(step_ms), "inspect_step_ms_max": max(step_ms),
+            "inspect_scrub_ms": statistics.median(scrub_ms),
+            "inspect_scrub_ms_max": max(scrub_ms),
+            "inspect_step_outside_ms": statistics.median(x.outside_ms for x in steps),
+            "inspect_scrub_outside_ms": statistics.median(x.outside_ms for x in scrubs),
             "inspect_retries": len(RETRIES),
             "inspect_events": session.length, "inspect_file": path.name,
             "inspect_open_s": open_s, "inspect_open_settled": opened}

@@ -1,6 +1,7 @@
 """How fast the live debugger answers a click, in ``alp3d bench``: from a click on "Step one
-planning cycle" in headless chromium until the page shows the new cycle in its status line and
-has drawn the frame after it, on trees of about 100, 1,000 and 10,000 nodes, with the bytes
+planning cycle" in headless chromium (the pointer press as the page receives it) until the page
+shows the new cycle in its status line and has drawn the frame after it, by the page's own
+clock, on trees of about 100, 1,000 and 10,000 nodes, with the bytes
 each redraw sent; and the floor, a bare viser server replacing a point cloud of the same size
 on a click, timed the same way (:func:`~alp3d_viz.bench.chromium.click_until_shown`).
 
@@ -45,7 +46,7 @@ def _live_size(page: Page, app: LiveApp, depth: int, build_sims: int,
                reps: int) -> dict[str, Any]:
     base = dataclasses.replace(app.session.config, mcts=MCTSConfig(
         depth=depth, branching=8, budget_sims=build_sims))
-    times, sent, full, nodes = [], [], [], []
+    times, outside, sent, full, nodes = [], [], [], [], []
     for _ in range(reps):
         app.session.restart()
         app.session.configure(base)
@@ -56,17 +57,20 @@ def _live_size(page: Page, app: LiveApp, depth: int, build_sims: int,
             base.mcts, budget_sims=TIMED_SIMS)))
         assert _wait(lambda: "cycle 1 done" in page_text(page), every=0.05)
         time.sleep(0.5)  # let the page settle
-        times.append(click_until_shown(page, "Step one planning cycle", "cycle 2 done"))
+        shown = click_until_shown(page, "Step one planning cycle", "cycle 2 done")
+        times.append(shown.ms)
+        outside.append(shown.outside_ms)
         stats = app.tree.last
         sent.append(stats.bytes_sent)
         full.append(stats.bytes_full)
         nodes.append(stats.nodes)
     return {"median_ms": statistics.median(times), "max_ms": max(times),
+            "outside_median_ms": statistics.median(outside),
             "nodes": statistics.median(nodes), "bytes": statistics.median(sent),
             "bytes_full": statistics.median(full)}
 
 
-def _floor(page: Page, n: int, reps: int) -> float:
+def _floor(page: Page, n: int, reps: int) -> tuple[float, float]:
     """A bare viser server: a click replaces an n-point cloud and updates a text."""
     server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
     rng = np.random.default_rng(0)
@@ -85,11 +89,12 @@ def _floor(page: Page, n: int, reps: int) -> float:
     try:
         page.goto(f"http://127.0.0.1:{server.get_port()}")
         page.get_by_text("Replace the cloud").wait_for(timeout=60_000)
-        times = []
+        shown = []
         for k in range(1, reps + 1):
             time.sleep(0.5)
-            times.append(click_until_shown(page, "Replace the cloud", f"round {k}"))
-        return statistics.median(times)
+            shown.append(click_until_shown(page, "Replace the cloud", f"round {k}"))
+        return (statistics.median(s.ms for s in shown),
+                statistics.median(s.outside_ms for s in shown))
     finally:
         server.stop()
 
@@ -110,13 +115,15 @@ def live_updates(quick: bool) -> dict[str, Any]:
                 r = _live_size(page, app, depth, build, reps)
                 out[f"live_update_ms_{size}"] = r["median_ms"]
                 out[f"live_update_ms_{size}_max"] = r["max_ms"]
+                out[f"live_update_outside_ms_{size}"] = r["outside_median_ms"]
                 out[f"live_nodes_{size}"] = r["nodes"]
                 out[f"live_redraw_bytes_{size}"] = r["bytes"]
                 out[f"live_redraw_bytes_full_{size}"] = r["bytes_full"]
     finally:
         app.close()
     with chromium_page() as page:
-        out["live_floor_ms_10k"] = _floor(page, int(out["live_nodes_10k"]), reps)
+        out["live_floor_ms_10k"], out["live_floor_outside_ms_10k"] = _floor(
+            page, int(out["live_nodes_10k"]), reps)
     out["live_floor_ratio_10k"] = out["live_update_ms_10k"] / out["live_floor_ms_10k"]
     out["live_redraw_share_10k"] = out["live_redraw_bytes_10k"] / out["live_redraw_bytes_full_10k"]
     return out

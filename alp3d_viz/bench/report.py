@@ -60,24 +60,28 @@ def table(r: dict[str, Any]) -> str:
         ("simulations / wall second, live viser + browser", f(r["sink_ratio_viser"]) + "x",
          "—", "", f"playing at full speed, drawing, browser connected: "
          f"{r['viser_detail'].get('browser')}"),
-        *[(f"live debugger: click to updated page, "
+        *[(f"live debugger: click to drawn frame, "
            f"{f(r.get(f'live_nodes_{size}'), '{:,.0f}')}-node tree",
            f"{f(r.get(f'live_update_ms_{size}'), '{:.0f}')} ms", "—", "",
            f"max {f(r.get(f'live_update_ms_{size}_max'), '{:.0f}')} ms over the runs, "
-           "headless chromium, one 64-simulation cycle on a grown tree"
+           "headless chromium, one 64-simulation cycle on a grown tree; around Playwright's "
+           f"calls {f(r.get(f'live_update_outside_ms_{size}'), '{:.0f}')} ms"
            + (f"; bare viser point-cloud update of the same size "
               f"{f(r.get('live_floor_ms_10k'), '{:.0f}')} ms "
-              f"({f(r.get('live_floor_ratio_10k'))}x)" if size == "10k" else ""))
+              f"({f(r.get('live_floor_ratio_10k'))}x; around Playwright's calls "
+              f"{f(r.get('live_floor_outside_ms_10k'), '{:.0f}')} ms)" if size == "10k"
+              else ""))
           for size in ("100", "1k", "10k")],
         ("live debugger: bytes sent per redraw, largest tree",
          f(r.get("live_redraw_bytes_10k"), "{:,.0f}"), "—", "",
          f"{f(r.get('live_redraw_share_10k'))} of a whole-tree redraw "
          f"({f(r.get('live_redraw_bytes_full_10k'), '{:,.0f}')} bytes)"),
-        ("inspect: click to updated page, sample recording",
+        ("inspect: click to drawn frame, sample recording",
          f"{f(r.get('inspect_step_ms'), '{:.0f}')} ms", "—", "",
          f"max {f(r.get('inspect_step_ms_max'), '{:.0f}')} ms over forward and back steps "
-         f"of a cycle, an action and an E3 step; the scrub bar to a point: median "
-         f"{f(r.get('inspect_scrub_ms'), '{:.0f}')} ms, max "
+         f"of a cycle, an action and an E3 step (around Playwright's calls "
+         f"{f(r.get('inspect_step_outside_ms'), '{:.0f}')} ms); the scrub bar to a point: "
+         f"median {f(r.get('inspect_scrub_ms'), '{:.0f}')} ms, max "
          f"{f(r.get('inspect_scrub_ms_max'), '{:.0f}')} ms; the page settles "
          f"{f(r.get('inspect_open_s'), '{:.1f}')} s after opening"),
         ("live server memory at the largest settings", f(r.get("live_rss_mb_max"), "{:,.0f}")
