@@ -56,6 +56,9 @@ class Session(Protocol):
 
     seed: int
     episode: int
+    # Called (from any thread) when the session reaches a stop, its state published: a UI
+    # redraws then rather than at its next tick.
+    on_point: Callable[[], None] | None
 
     @property
     def config(self) -> AgentConfig:

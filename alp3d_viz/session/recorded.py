@@ -118,6 +118,9 @@ class RecordedSession(Waitable):
         self._playing = False
         self._delay = 0.5
         self._reason = "recording loaded"
+        # Called after a command moved the session (a step, a jump, a restart), the new state
+        # in place: a UI redraws then, not at its next tick. Playing uses the UI's cadence.
+        self.on_point: Callable[[], None] | None = None
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._play_loop, name="alp3d-replay", daemon=True)
         self._thread.start()
@@ -179,6 +182,11 @@ class RecordedSession(Waitable):
             self._playing = False
             self._apply_until(lambda i: self._points[i] in stops)
             self._reason = f"stepped one {granularity}"
+        self._moved()
+
+    def _moved(self) -> None:
+        if self.on_point is not None:
+            self.on_point()
 
     def step_back(self, granularity: str) -> None:
         """Back to the previous pause point of this granularity (replays from the start)."""
@@ -186,13 +194,18 @@ class RecordedSession(Waitable):
         with self._lock:
             self._playing = False
             marks = [i for i in range(self._pos - 1) if self._points[i] in stops]
-            self.seek(marks[-1] + 1 if marks else 0)
+            self._seek(marks[-1] + 1 if marks else 0)
             self._reason = f"back one {granularity}"
+        self._moved()
 
     def seek(self, position: int) -> None:
         """Show the state after the first ``position`` events (0 to :attr:`length`): from
         where the session is when that is the nearest point before it, else from the nearest
         keyframe at or before it, else from the start."""
+        self._seek(position)
+        self._moved()
+
+    def _seek(self, position: int) -> None:
         if not 0 <= position <= len(self.events):
             raise ValueError(f"position {position} is outside the recording (0 to "
                              f"{len(self.events)} events)")
@@ -262,11 +275,12 @@ class RecordedSession(Waitable):
         """Back to the start (or to the start of a recorded step)."""
         del seed, episode
         with self._lock:
-            self.seek(0)
+            self._seek(0)
             if pause_at_step is not None:
                 self._apply_until(lambda i: isinstance(self.events[i], StepStarted)
                                   and self.events[i].step == pause_at_step)  # type: ignore[attr-defined]
             self._playing, self._reason = False, "restarted"
+        self._moved()
 
     def configure(self, config: AgentConfig, *, seed: int | None = None,
                   episode: int | None = None) -> str:
