@@ -70,6 +70,16 @@ class WorldView:
         sc.add_line_segments("/workspace/target_box", np.array([[corners[a], corners[b]]
                                                               for a, b in edges], np.float32),
                              (120, 120, 120), thickness=1.0, thickness_units="screen")
+        # The browser makes each point cloud its own material, and drops the shader program
+        # when the last cloud using it goes (a small tree's only chunk replaced, a chunk
+        # recoloured): the next frame compiles it again, which in software WebGL stalls that
+        # frame. Two clouds that never change keep both programs (colour per point, one
+        # colour) alive: three points of no size inside the arm's base.
+        inside = np.full((2, 3), 0.05, np.float16)
+        sc.add_point_cloud("/programs/per_point", inside, np.zeros((2, 3), np.uint8),
+                           point_size=1e-5, precision="float16")
+        sc.add_point_cloud("/programs/one_colour", inside[:1], (0, 0, 0), point_size=1e-5,
+                           precision="float16")
 
     def _place(self, name: str, make: Callable[[], Any], wxyz: tuple[float, ...] | None,
                position: tuple[float, float, float]) -> None:
