@@ -41,10 +41,10 @@ def test_the_timer_runs_from_the_click_to_the_frame_after_the_change() -> None:
             # and Playwright's own calls around the click only add to what it sees.
             assert DELAY_S * 1e3 <= shown.text_ms < shown.ms <= shown.outside_ms
 
-            # A change no click or Enter key caused has nothing to be timed from.
+            # A change no click, edit or Enter key caused has nothing to be timed from.
             since = watch_for(page, "round 2")
             text.content = "round 2"
-            with pytest.raises(RuntimeError, match="no click or Enter key"):
+            with pytest.raises(RuntimeError, match="no click, edit or Enter key"):
                 wait_shown(page, since, timeout_s=30)
             assert wait_until(lambda: "round 2" in page.evaluate("document.body.textContent"))
     finally:

@@ -49,8 +49,8 @@ def page_text(p: Page) -> str:
     return str(p.evaluate("document.body.textContent"))
 
 
-# In the page: remembers when the first input event arrives (a pointer press or the Enter
-# key: a click, or an entry committed), then, once the page's text contains ``expected`` (and
+# In the page: remembers when the first input event arrives (a pointer press, an edit of a
+# field or the Enter key: a click, or an entry typed), then, once the page's text contains ``expected`` (and
 # no longer ``gone``, when given), when the frame after that change has been drawn (two
 # animation frames: the first runs before the paint that shows the change). Both times are
 # the page's own clock, the input's from the event's time stamp (when it was made, not when a
@@ -59,15 +59,17 @@ def page_text(p: Page) -> str:
 _WATCH = """([expected, gone]) => {
   const w = window.__alp3dWatch = {input: null, text: null, shown: null};
   const input = (e) => {
-    if (w.input === null && (e.type === 'pointerdown' || e.key === 'Enter')) {
+    if (w.input === null && (e.type !== 'keydown' || e.key === 'Enter')) {
       w.input = e.timeStamp; } };
   const opts = {capture: true};
   document.addEventListener('pointerdown', input, opts);
   document.addEventListener('keydown', input, opts);
+  document.addEventListener('input', input, opts);
   const drawn = () => requestAnimationFrame(() => requestAnimationFrame(() => {
     w.shown = performance.now();
     document.removeEventListener('pointerdown', input, opts);
-    document.removeEventListener('keydown', input, opts); }));
+    document.removeEventListener('keydown', input, opts);
+    document.removeEventListener('input', input, opts); }));
   const watch = new MutationObserver(() => {
     const text = document.body.textContent;
     if (text.includes(expected) && (gone === null || !text.includes(gone))) {
@@ -102,8 +104,8 @@ def wait_shown(p: Page, since: float, timeout_s: float = 120.0) -> Shown:
     outside = (time.perf_counter() - since) * 1e3
     watch = p.evaluate("window.__alp3dWatch")
     if watch["input"] is None:
-        raise RuntimeError("the change showed, but no click or Enter key reached the page "
-                           "before it: nothing to time it from")
+        raise RuntimeError("the change showed, but no click, edit or Enter key reached the "
+                           "page before it: nothing to time it from")
     start = float(watch["input"])
     return Shown(float(watch["shown"]) - start, float(watch["text"]) - start, outside)
 

@@ -1,5 +1,5 @@
 """How fast ``alp3d inspect`` answers, in ``alp3d bench``: on a recording, from a click on a
-step or back button (or an entry in the scrub bar committed with Enter) in headless chromium
+step or back button (or an entry typed into the scrub bar's box) in headless chromium
 until the page's status line shows the new position and the frame after it is drawn, by the
 page's own clock (as the live figures are timed:
 :func:`~alp3d_viz.bench.chromium.click_until_shown`)."""
