@@ -116,3 +116,46 @@ def test_inspect_scrub_bar_jumps_and_the_status_says_where() -> None:
             assert wait_until(lambda: int(a.run_tab.scrub.value) == session.position)  # type: ignore[union-attr]
     finally:
         a.close()
+
+
+# Counts the shaders the page's WebGL context compiles from now on.
+_COUNT_SHADERS = """() => {
+  const canvas = [...document.querySelectorAll('canvas')].find(c => c.width > 0);
+  const gl = canvas.getContext('webgl2');
+  const compile = gl.compileShader.bind(gl);
+  window.__alp3dShaders = 0;
+  gl.compileShader = (s) => { window.__alp3dShaders += 1; return compile(s); };
+}"""
+
+
+def test_stepping_a_recording_compiles_no_shader_again() -> None:
+    # Each step replaces the small tree's point clouds; when the last cloud of a kind went,
+    # the browser dropped its shader program and compiled it again for the next frame.
+    sample = Path(__file__).resolve().parent.parent / "recordings" / "sample_e3.rrd"
+    session = RecordedSession(read_events(sample))
+    a = LiveApp(session.config, port=free_port(), session=session, start_playing=False,
+                first_cycle=True)
+    try:
+        with browser_context() as ctx:
+            page = ctx.new_page()  # type: ignore[attr-defined]
+            page.goto(a.url)
+            page.get_by_text("Step one planning cycle").wait_for(timeout=60_000)
+
+            def step(label: str) -> None:
+                before = session.position
+                page.get_by_text(label).click()
+                assert wait_until(lambda: session.position != before)
+                page.get_by_text(f"event {session.position} of ").first.wait_for(
+                    timeout=30_000)
+                time.sleep(1.0)  # the frames after it are drawn
+
+            # Every kind of scene object appears once (the first cycle, action and step).
+            for label in ("Step one planning cycle", "Step one physical action",
+                          "Step one E3 step"):
+                step(label)
+            page.evaluate(_COUNT_SHADERS)
+            for label in ("Step one planning cycle", "Step one physical action") * 3:
+                step(label)
+            assert page.evaluate("window.__alp3dShaders") == 0
+    finally:
+        a.close()

@@ -473,3 +473,27 @@ def test_format_2_frames_read_as_they_were_stored(recording, tmp_path: Path) -> 
         assert got.rgb is None
         np.testing.assert_array_equal(got.depth, want.depth)
         np.testing.assert_array_equal(got.segmentation, want.segmentation)
+
+
+def test_each_command_on_a_recording_calls_on_point_once_its_state_is_in_place(
+        recording) -> None:
+    _, _, events = recording
+    session = RecordedSession(events)
+    seen: list[tuple[int, str]] = []
+    session.on_point = lambda: seen.append((session.position, session.status().paused_reason))
+    try:
+        session.step("cycle")
+        after_cycle = session.position
+        session.step("action")
+        session.step_back("cycle")
+        session.seek(5)
+        session.restart()
+        assert seen == [(after_cycle, "stepped one cycle"),
+                        (seen[1][0], "stepped one action"),
+                        (seen[2][0], "back one cycle"), (5, ""), (0, "restarted")]
+        assert 0 < after_cycle < seen[1][0] and seen[2][0] < seen[1][0]
+        with pytest.raises(ValueError, match="outside the recording"):
+            session.seek(session.length + 1)
+        assert len(seen) == 5  # a refused jump moved nothing
+    finally:
+        session.close()
