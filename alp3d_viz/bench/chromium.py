@@ -50,12 +50,12 @@ def page_text(p: Page) -> str:
 
 
 # In the page: remembers when the first input event arrives (a pointer press, an edit of a
-# field or the Enter key: a click, or an entry typed), then, once the page's text contains ``expected`` (and
-# no longer ``gone``, when given), when the frame after that change has been drawn (two
-# animation frames: the first runs before the paint that shows the change). Both times are
-# the page's own clock, the input's from the event's time stamp (when it was made, not when a
-# busy page got round to it). Watching mutations from inside, instead of polling the text
-# from outside, keeps the measuring off the page's main thread.
+# field or the Enter key: a click, or an entry typed), then, once the page's text contains
+# ``expected`` (and no longer ``gone``, when given), when the frame after that change has been
+# drawn (two animation frames: the first runs before the paint that shows the change). Both
+# times are the page's own clock, the input's from the event's time stamp (when it was made,
+# not when a busy page got round to it). Watching mutations from inside, instead of polling
+# the text from outside, keeps the measuring off the page's main thread.
 _WATCH = """([expected, gone]) => {
   const w = window.__alp3dWatch = {input: null, text: null, shown: null};
   const input = (e) => {

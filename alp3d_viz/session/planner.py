@@ -226,9 +226,8 @@ class PlannerSession(Waitable):
             if self._step_until is not None and point in STOPS[self._step_until]:
                 self._step_until = None
                 self._paused_reason = f"stepped one {point}"
-            # Only a stop wants its redraw now (at a simulation, once its snapshot is
-            # published, below); on the way there, as while playing, a UI's own cadence is
-            # enough and leaves the interpreter to the planner.
+            # Only a stop wants its redraw now (at a simulation, once its snapshot is published,
+            # below); on the way there, as while playing, the UI's cadence is enough.
             if (self.on_point is not None and not self._playing and self._step_until is None
                     and point != "simulation"):
                 self.on_point()

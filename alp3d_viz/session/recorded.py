@@ -72,18 +72,30 @@ def point_of(event: Event) -> str | None:
     return None
 
 
+def _notify(callback: Callable[[], None] | None) -> None:
+    if callback is not None:
+        callback()
+
+
+def marks_of(events: Sequence[Event]) -> tuple[tuple[int, str], ...]:
+    """Where each E3 step of ``events`` starts (the position after its StepStarted), labelled
+    by its step number; with several episodes, where each starts instead (at most 40)."""
+    if len({e.episode for e in events if isinstance(e, EpisodeStarted)}) > 1:
+        out = [(i, f"e{e.episode}") for i, e in enumerate(events)
+               if isinstance(e, EpisodeStarted)]
+        return tuple(out[:: max(1, len(out) // 40 + (len(out) % 40 > 0))])
+    return tuple((i + 1, str(e.step)) for i, e in enumerate(events)
+                 if isinstance(e, StepStarted))[:40]
+
+
 class RecordedSession(Waitable):
     """Plays a list of events into sinks under UI commands."""
 
     def __init__(self, events: Sequence[Event], keyframe_every: int = KEYFRAME_EVERY) -> None:
         # A cycle's backups arrive as one event; split them so that stepping (and positions)
         # go simulation by simulation, as in the live debugger.
-        self.events: list[Event] = []
-        for e in events:
-            if isinstance(e, Backups) and len(e.paths) > 1:
-                self.events.extend(split_backups(e))
-            else:
-                self.events.append(e)
+        self.events: list[Event] = [x for e in events for x in (
+            split_backups(e) if isinstance(e, Backups) and len(e.paths) > 1 else (e,))]
         starts = [e for e in self.events if isinstance(e, EpisodeStarted)]
         if not starts:
             raise ValueError("the recording has no episode start")
@@ -118,8 +130,8 @@ class RecordedSession(Waitable):
         self._playing = False
         self._delay = 0.5
         self._reason = "recording loaded"
-        # Called after a command moved the session (a step, a jump, a restart), the new state
-        # in place: a UI redraws then, not at its next tick. Playing uses the UI's cadence.
+        # Called once a command (a step, a jump, a restart) has moved the session: a UI
+        # redraws then, not at its next tick. Playing leaves it to the UI's cadence.
         self.on_point: Callable[[], None] | None = None
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._play_loop, name="alp3d-replay", daemon=True)
@@ -182,11 +194,7 @@ class RecordedSession(Waitable):
             self._playing = False
             self._apply_until(lambda i: self._points[i] in stops)
             self._reason = f"stepped one {granularity}"
-        self._moved()
-
-    def _moved(self) -> None:
-        if self.on_point is not None:
-            self.on_point()
+        _notify(self.on_point)
 
     def step_back(self, granularity: str) -> None:
         """Back to the previous pause point of this granularity (replays from the start)."""
@@ -196,14 +204,14 @@ class RecordedSession(Waitable):
             marks = [i for i in range(self._pos - 1) if self._points[i] in stops]
             self._seek(marks[-1] + 1 if marks else 0)
             self._reason = f"back one {granularity}"
-        self._moved()
+        _notify(self.on_point)
 
     def seek(self, position: int) -> None:
         """Show the state after the first ``position`` events (0 to :attr:`length`): from
         where the session is when that is the nearest point before it, else from the nearest
         keyframe at or before it, else from the start."""
         self._seek(position)
-        self._moved()
+        _notify(self.on_point)
 
     def _seek(self, position: int) -> None:
         if not 0 <= position <= len(self.events):
@@ -245,16 +253,7 @@ class RecordedSession(Waitable):
     def marks(self) -> tuple[tuple[int, str], ...]:
         """The position at which each E3 step starts, labelled by its step number; when the
         recording holds several episodes, where each starts instead (at most 40)."""
-        starts = [(i + 1, e) for i, e in enumerate(self.events) if isinstance(e, StepStarted)]
-        many = len({e.episode for e in self.events if isinstance(e, EpisodeStarted)}) > 1
-        if many:
-            out, ep = [], None
-            for i, e in enumerate(self.events):
-                if isinstance(e, EpisodeStarted):
-                    ep = e.episode
-                    out.append((i, f"e{ep}"))
-            return tuple(out[:: max(1, len(out) // 40 + (len(out) % 40 > 0))])
-        return tuple((pos, str(e.step)) for pos, e in starts)[:40]  # type: ignore[attr-defined]
+        return marks_of(self.events)
 
     def play(self) -> None:
         """Replay at the set speed."""
@@ -280,7 +279,7 @@ class RecordedSession(Waitable):
                 self._apply_until(lambda i: isinstance(self.events[i], StepStarted)
                                   and self.events[i].step == pause_at_step)  # type: ignore[attr-defined]
             self._playing, self._reason = False, "restarted"
-        self._moved()
+        _notify(self.on_point)
 
     def configure(self, config: AgentConfig, *, seed: int | None = None,
                   episode: int | None = None) -> str:
