@@ -74,8 +74,8 @@ class WorldView:
         # when the last cloud using it goes (a small tree's only chunk replaced, a chunk
         # recoloured): the next frame compiles it again, which in software WebGL stalls that
         # frame. Two clouds that never change keep both programs (colour per point, one
-        # colour) alive: three points of no size inside the arm's base.
-        inside = np.full((2, 3), 0.05, np.float16)
+        # colour) alive: three points of no size in the middle of the arm's base.
+        inside = np.tile(np.array([-0.04, 0.0, 0.07], np.float16), (2, 1))
         sc.add_point_cloud("/programs/per_point", inside, np.zeros((2, 3), np.uint8),
                            point_size=1e-5, precision="float16")
         sc.add_point_cloud("/programs/one_colour", inside[:1], (0, 0, 0), point_size=1e-5,
