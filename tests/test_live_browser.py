@@ -3,9 +3,12 @@ inspector fills in, several tabs can watch, a busy port is refused clearly."""
 
 from __future__ import annotations
 
+import contextlib
 import socket
 import time
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -80,7 +83,9 @@ def test_busy_port_is_refused_by_name() -> None:
             LiveApp(AgentConfig(), port=port, start_playing=False)
 
 
-def test_inspect_scrub_bar_jumps_and_the_status_says_where() -> None:
+@contextlib.contextmanager
+def _inspecting_the_sample() -> Iterator[tuple[RecordedSession, LiveApp, Any]]:
+    """The sample recording as `alp3d inspect` opens it, with a page showing it."""
     sample = Path(__file__).resolve().parent.parent / "recordings" / "sample_e3.rrd"
     session = RecordedSession(read_events(sample))
     a = LiveApp(session.config, port=free_port(), session=session, start_playing=False,
@@ -90,32 +95,37 @@ def test_inspect_scrub_bar_jumps_and_the_status_says_where() -> None:
             page = ctx.new_page()  # type: ignore[attr-defined]
             page.goto(a.url)
             page.get_by_text("Step one planning cycle").wait_for(timeout=60_000)
-            first = session.position
-            assert first > 0 and session.status().cycles == 1  # opened after one cycle
-            sid = page.locator("label", has_text="Position (events").get_attribute("for")
-            box = page.locator(f"div.mantine-Flex-root:has(label[for='{sid}']) input").last
-            for target in (session.length // 2, 7, session.length):
-                box.fill(str(target))
-                box.press("Enter")
-                assert wait_until(lambda t=target: session.position == t), session.position
-                page.get_by_text(f"event {target} of {session.length}").first.wait_for(
-                    timeout=30_000)
-            # Back one cycle from the end lands where the last cycle ended; once more, one
-            # cycle earlier: the counters go down, and say where.
-            back = page.get_by_role("button", name="cycle", exact=True)
-            back.click()
-            assert wait_until(lambda: session.position < session.length)
-            cycles = session.status().cycles
-            # As a person would: see where the first click landed before clicking again (a
-            # click while the page redraws the panel can land on the button being replaced).
-            page.get_by_text(f"event {session.position} of {session.length}").first.wait_for(
-                timeout=30_000)
-            back.click()
-            assert wait_until(lambda: session.status().cycles == cycles - 1)
-            page.get_by_text(f"cycle {cycles - 1} done").first.wait_for(timeout=30_000)
-            assert wait_until(lambda: int(a.run_tab.scrub.value) == session.position)  # type: ignore[union-attr]
+            yield session, a, page
     finally:
         a.close()
+
+
+def test_inspect_scrub_bar_jumps_and_the_status_says_where() -> None:
+    with _inspecting_the_sample() as (session, a, page):
+        first = session.position
+        assert first > 0 and session.status().cycles == 1  # opened after one cycle
+        sid = page.locator("label", has_text="Position (events").get_attribute("for")
+        box = page.locator(f"div.mantine-Flex-root:has(label[for='{sid}']) input").last
+        for target in (session.length // 2, 7, session.length):
+            box.fill(str(target))
+            box.press("Enter")
+            assert wait_until(lambda t=target: session.position == t), session.position
+            page.get_by_text(f"event {target} of {session.length}").first.wait_for(
+                timeout=30_000)
+        # Back one cycle from the end lands where the last cycle ended; once more, one
+        # cycle earlier: the counters go down, and say where.
+        back = page.get_by_role("button", name="cycle", exact=True)
+        back.click()
+        assert wait_until(lambda: session.position < session.length)
+        cycles = session.status().cycles
+        # As a person would: see where the first click landed before clicking again (a
+        # click while the page redraws the panel can land on the button being replaced).
+        page.get_by_text(f"event {session.position} of {session.length}").first.wait_for(
+            timeout=30_000)
+        back.click()
+        assert wait_until(lambda: session.status().cycles == cycles - 1)
+        page.get_by_text(f"cycle {cycles - 1} done").first.wait_for(timeout=30_000)
+        assert wait_until(lambda: int(a.run_tab.scrub.value) == session.position)  # type: ignore[union-attr]
 
 
 # Counts the shaders the page's WebGL context compiles from now on.
@@ -131,31 +141,21 @@ _COUNT_SHADERS = """() => {
 def test_stepping_a_recording_compiles_no_shader_again() -> None:
     # Each step replaces the small tree's point clouds; when the last cloud of a kind went,
     # the browser dropped its shader program and compiled it again for the next frame.
-    sample = Path(__file__).resolve().parent.parent / "recordings" / "sample_e3.rrd"
-    session = RecordedSession(read_events(sample))
-    a = LiveApp(session.config, port=free_port(), session=session, start_playing=False,
-                first_cycle=True)
-    try:
-        with browser_context() as ctx:
-            page = ctx.new_page()  # type: ignore[attr-defined]
-            page.goto(a.url)
-            page.get_by_text("Step one planning cycle").wait_for(timeout=60_000)
+    with _inspecting_the_sample() as (session, _, page):
 
-            def step(label: str) -> None:
-                before = session.position
-                page.get_by_text(label).click()
-                assert wait_until(lambda: session.position != before)
-                page.get_by_text(f"event {session.position} of ").first.wait_for(
-                    timeout=30_000)
-                time.sleep(1.0)  # the frames after it are drawn
+        def step(label: str) -> None:
+            before = session.position
+            page.get_by_text(label).click()
+            assert wait_until(lambda: session.position != before)
+            page.get_by_text(f"event {session.position} of ").first.wait_for(
+                timeout=30_000)
+            time.sleep(1.0)  # the frames after it are drawn
 
-            # Every kind of scene object appears once (the first cycle, action and step).
-            for label in ("Step one planning cycle", "Step one physical action",
-                          "Step one E3 step"):
-                step(label)
-            page.evaluate(_COUNT_SHADERS)
-            for label in ("Step one planning cycle", "Step one physical action") * 3:
-                step(label)
-            assert page.evaluate("window.__alp3dShaders") == 0
-    finally:
-        a.close()
+        # Every kind of scene object appears once (the first cycle, action and step).
+        for label in ("Step one planning cycle", "Step one physical action",
+                      "Step one E3 step"):
+            step(label)
+        page.evaluate(_COUNT_SHADERS)
+        for label in ("Step one planning cycle", "Step one physical action") * 3:
+            step(label)
+        assert page.evaluate("window.__alp3dShaders") == 0
