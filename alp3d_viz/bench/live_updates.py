@@ -1,9 +1,9 @@
 """How fast the live debugger answers a click, in ``alp3d bench``: from a click on "Step one
 planning cycle" in headless chromium (the pointer press as the page receives it) until the page
 shows the new cycle in its status line and has drawn the frame after it, by the page's own
-clock, on trees of about 100, 1,000 and 10,000 nodes, with the bytes
-each redraw sent; and the floor, a bare viser server replacing a point cloud of the same size
-on a click, timed the same way (:func:`~alp3d_viz.bench.chromium.click_until_shown`).
+clock, on trees of about 100, 1,000 and 10,000 nodes, with the bytes each redraw sent; and
+the floor, a bare viser server replacing a point cloud of the same size on a click, timed the
+same way (:func:`~alp3d_viz.bench.chromium.click_until_shown`).
 
 The status line is sent after the tree in the same redraw, and the browser applies messages
 in order, so the frame drawn after the new status shows the new tree too.

@@ -77,7 +77,7 @@ def _notify(callback: Callable[[], None] | None) -> None:
         callback()
 
 
-def marks_of(events: Sequence[Event]) -> tuple[tuple[int, str], ...]:
+def _marks_of(events: Sequence[Event]) -> tuple[tuple[int, str], ...]:
     """Where each E3 step of ``events`` starts (the position after its StepStarted), labelled
     by its step number; with several episodes, where each starts instead (at most 40)."""
     if len({e.episode for e in events if isinstance(e, EpisodeStarted)}) > 1:
@@ -253,7 +253,7 @@ class RecordedSession(Waitable):
     def marks(self) -> tuple[tuple[int, str], ...]:
         """The position at which each E3 step starts, labelled by its step number; when the
         recording holds several episodes, where each starts instead (at most 40)."""
-        return marks_of(self.events)
+        return _marks_of(self.events)
 
     def play(self) -> None:
         """Replay at the set speed."""
