@@ -9,6 +9,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -497,3 +498,26 @@ def test_each_command_on_a_recording_calls_on_point_once_its_state_is_in_place(
         assert len(seen) == 5  # a refused jump moved nothing
     finally:
         session.close()
+
+
+def test_a_slow_recorder_writes_the_same_chunks(tmp_path: Path,
+                                                monkeypatch: pytest.MonkeyPatch) -> None:
+    # How rerun cuts a recording into chunks must not depend on the machine's speed: a
+    # recorder that stalls mid-step (past rerun's default 200 ms tick) writes the same chunks.
+    def chunks(path: Path) -> list[tuple[str, int]]:
+        return sorted((str(c.entity_path), c.num_rows)
+                      for c in RrdReader(path).stream().to_chunks())
+
+    fast, slow = tmp_path / "fast.rrd", tmp_path / "slow.rrd"
+    record_episodes(CFG, seed=0, episodes=[3], out=fast, frames=False, imagined_every=0,
+                    progress=False)
+    step_started = RerunSink._step_started
+
+    def stalled(self: RerunSink, event: object) -> None:
+        step_started(self, event)  # type: ignore[arg-type]
+        time.sleep(0.3)
+
+    monkeypatch.setattr(RerunSink, "_step_started", stalled)
+    record_episodes(CFG, seed=0, episodes=[3], out=slow, frames=False, imagined_every=0,
+                    progress=False)
+    assert chunks(slow) == chunks(fast)

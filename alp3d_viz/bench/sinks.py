@@ -9,12 +9,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import rerun as rr
 
 from alp3d_core import AgentConfig, MCTSConfig
 from alp3d_core.e3 import STEPS, EpisodeRunner
 from alp3d_core.events import BaseSink, EventSink
 from alp3d_viz.bench.measure import stats
+from alp3d_viz.record.recorder import recording_stream
 from alp3d_viz.record.rerun_sink import RerunSink
 
 __all__ = ["episode_cost", "episode_sims_per_s", "recording_costs"]
@@ -84,8 +84,7 @@ def recording_costs(quick: bool) -> dict[str, Any]:
                     path = Path(d) / "b.rrd"
                     sink: EventSink = _FramesOnly()
                     if options is not None:
-                        rec = rr.RecordingStream("alp3d-bench")
-                        rec.set_log_time_enabled(False)
+                        rec = recording_stream(f"bench-{e}", "alp3d-bench")
                         rec.save(str(path))
                         sink = RerunSink(rec, **options)
                     r = episode_cost([sink], 0, e, wm)

@@ -17,7 +17,23 @@ from alp3d_core.errors import Alp3dError
 from alp3d_core.files import partial_path
 from alp3d_viz.record.rerun_sink import RerunSink
 
-__all__ = ["record_episodes", "rerun_binary", "web_viewer_url"]
+__all__ = ["record_episodes", "recording_stream", "rerun_binary", "web_viewer_url"]
+
+
+def recording_stream(recording_id: str, application_id: str = "alp3d") -> rr.RecordingStream:
+    """A stream for a recording that is a function of the run alone: no wall-clock times,
+    and chunks cut where the sink flushes, whatever the machine's speed.
+
+    Its batcher sends what was logged only when the sink flushes (at each step's end) or past
+    64 MiB, never on its clock: with rerun's default 200 ms tick, a slower machine cut the
+    same run into more chunks, each with its own schema, and wrote a file up to a quarter
+    larger."""
+    rec = rr.RecordingStream(application_id, recording_id=recording_id,
+                             batcher_config=rr.ChunkBatcherConfig(
+                                 flush_tick=3600.0, flush_num_bytes=64 << 20,
+                                 flush_num_rows=1 << 30))
+    rec.set_log_time_enabled(False)
+    return rec
 
 
 def record_episodes(config: AgentConfig, *, seed: int, episodes: list[int], out: Path,
@@ -27,9 +43,7 @@ def record_episodes(config: AgentConfig, *, seed: int, episodes: list[int], out:
     """Run and record episodes into one .rrd; returns their results. Interrupted runs keep
     every complete step (the sink flushes at each step end); a run that completes no step
     leaves an existing ``out`` as it was."""
-    rec = rr.RecordingStream("alp3d", recording_id=f"{config.variant}-seed{seed}-"
-                             f"{'-'.join(map(str, episodes))}")
-    rec.set_log_time_enabled(False)  # the file is then a function of the run alone
+    rec = recording_stream(f"{config.variant}-seed{seed}-{'-'.join(map(str, episodes))}")
     # The recording grows beside the target and replaces it once it holds a complete step:
     # an old recording is not lost to a run that fails at once.
     partial = partial_path(out)
