@@ -12,7 +12,7 @@ from alp3d_core.e3.targets import EpisodeTargets
 from alp3d_core.errors import Alp3dError
 from alp3d_core.robot import Simulator
 from alp3d_core.robot.bridge import KinematicBridge
-from alp3d_core.robot.lite import LITE_GROUP, VISUAL_GROUP
+from alp3d_core.robot.lite import LITE_GROUP, VISUAL_GROUP, decimate, decimated
 from alp3d_core.robot.render import FrameRenderer, renderer_for, scene_option
 from alp3d_core.robot.scene import E3Scene, _build_spec
 
@@ -101,3 +101,22 @@ def test_rgb_from_the_rgb_thread_equals_rgb_drawn_here(scene: E3Scene,
         sim.observe(["wrist"], rgb=["top"])
     with pytest.raises(ValueError, match="unknown robot look 'shiny'"):
         sim.observe(["wrist"], rgb=True, look="shiny")
+
+
+def test_a_decimated_mesh_is_made_once_and_cannot_be_changed(scene: E3Scene) -> None:
+    m = scene.model
+    g = next(g for g in range(m.ngeom) if m.geom_group[g] == LITE_GROUP
+             and m.mesh_facenum[m.geom_dataid[g]] > 1000)
+    mid = m.geom_dataid[g]
+    v = m.mesh_vert[m.mesh_vertadr[mid]:m.mesh_vertadr[mid] + m.mesh_vertnum[mid]]
+    f = m.mesh_face[m.mesh_faceadr[mid]:m.mesh_faceadr[mid] + m.mesh_facenum[mid]]
+    first = decimated(v, f, 0.3)
+    again = decimated(v.copy(), f.copy(), 0.3)
+    assert again[0] is first[0] and again[1] is first[1]  # the same mesh: made once
+    assert decimated(v, f, 0.5)[1] is not first[1]  # another fraction is another mesh
+    fresh = decimate(v, f, 0.3)
+    np.testing.assert_array_equal(first[0], fresh[0])
+    np.testing.assert_array_equal(first[1], fresh[1])
+    assert len(first[1]) < 0.4 * len(f)
+    with pytest.raises(ValueError, match="read-only"):
+        first[0][0, 0] = 1.0

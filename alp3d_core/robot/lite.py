@@ -9,8 +9,9 @@ body, pose and material, no contact and no mass: the model's physics are unchang
 renderer draws either look by its geom groups (``scene_option(robot="lite")``). At the
 cameras' 320x240 and 160x120 the two looks differ by a pixel here and there along edges.
 
-The decimation is a function of the mesh data alone; it runs once per process (~0.3 s) and
-is cached for every scene built after it.
+The decimation is a function of the mesh data alone; :func:`decimated` runs it once per
+process for each mesh and fraction (~0.3 s for the light copies) and keeps it for every scene
+built after it.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["LITE_GROUP", "LITE_KEEP", "add_lite_visuals", "decimate"]
+__all__ = ["LITE_GROUP", "LITE_KEEP", "add_lite_visuals", "decimate", "decimated"]
 
 LITE_GROUP = 1  # geom group of the light visual meshes (the menagerie leaves it empty)
 VISUAL_GROUP = 2  # the menagerie's visual meshes
@@ -30,7 +31,7 @@ LITE_KEEP = 1 / 6  # fraction of a visual mesh's triangles its light copy keeps
 _SMALL = 300  # meshes with fewer triangles than this are copied as they are
 
 _Mesh = tuple[NDArray[np.float64], NDArray[np.int32]]
-_CACHE: dict[bytes, _Mesh] = {}
+_CACHE: dict[tuple[bytes, float], _Mesh] = {}
 
 
 def decimate(vertices: NDArray[np.floating], faces: NDArray[np.integer],
@@ -54,6 +55,21 @@ def decimate(vertices: NDArray[np.floating], faces: NDArray[np.integer],
     return np.asarray(out_v, dtype=np.float64), np.asarray(out_f, dtype=np.int32)
 
 
+def decimated(vertices: NDArray[np.floating], faces: NDArray[np.integer],
+              keep: float = LITE_KEEP) -> _Mesh:
+    """:func:`decimate`, once per process for each mesh and ``keep``; the arrays returned
+    are shared, so they are read-only."""
+    v, f = np.ascontiguousarray(vertices), np.ascontiguousarray(faces)
+    key = (hashlib.blake2b(v.tobytes() + f.tobytes() + str((v.dtype, f.dtype)).encode(),
+                           digest_size=16).digest(), float(keep))
+    if key not in _CACHE:
+        out = decimate(v, f, keep)
+        for a in out:
+            a.setflags(write=False)
+        _CACHE[key] = out
+    return _CACHE[key]
+
+
 def add_lite_visuals(spec: mujoco.MjSpec, model: mujoco.MjModel) -> int:
     """Add to ``spec`` a light copy of every visual mesh geom of ``model`` (``spec``
     compiled, unchanged since); returns how many triangles the copies have in all.
@@ -68,10 +84,7 @@ def add_lite_visuals(spec: mujoco.MjSpec, model: mujoco.MjModel) -> int:
         va, vn = model.mesh_vertadr[mid], model.mesh_vertnum[mid]
         fa, fn = model.mesh_faceadr[mid], model.mesh_facenum[mid]
         vertices, faces = model.mesh_vert[va:va + vn], model.mesh_face[fa:fa + fn]
-        key = hashlib.blake2b(vertices.tobytes() + faces.tobytes(), digest_size=16).digest()
-        if key not in _CACHE:
-            _CACHE[key] = decimate(vertices, faces)
-        lite_v, lite_f = _CACHE[key]
+        lite_v, lite_f = decimated(vertices, faces)
         triangles += len(lite_f)
         name = f"lite_{model.mesh(mid).name}_{g}"
         mesh = spec.add_mesh(name=name)

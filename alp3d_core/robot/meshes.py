@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from alp3d_core.robot.lite import LITE_GROUP, decimate
+from alp3d_core.robot.lite import LITE_GROUP, decimated
 from alp3d_core.robot.scene import E3Scene
 
 __all__ = ["ARM_BODIES", "RECORDING_KEEP", "BodyMesh", "body_collision_meshes",
@@ -101,7 +101,7 @@ def body_visual_meshes(scene: E3Scene, keep: float = RECORDING_KEEP) -> list[Bod
         parts, colours = [], []
         for g, v, f in _body_geoms(m, b, LITE_GROUP):
             if keep < 1.0:
-                v, f = decimate(v, f, keep)
+                v, f = decimated(v, f, keep)
             rgba = m.mat_rgba[m.geom_matid[g]] if m.geom_matid[g] >= 0 else m.geom_rgba[g]
             parts.append((_geom_in_body(m, g, v), f))
             colours.append(np.tile(np.round(255 * rgba[:3]).astype(np.uint8), (len(v), 1)))
