@@ -10,6 +10,7 @@ import os
 import subprocess
 import sys
 import time
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -40,7 +41,7 @@ from alp3d_core.events import (
 )
 from alp3d_core.events.codec import event_to_dict
 from alp3d_viz.live.view_state import ViewState
-from alp3d_viz.record.codec import encode_event
+from alp3d_viz.record.codec import decode_event, encode_event
 from alp3d_viz.record.recorder import record_episodes
 from alp3d_viz.record.rerun_sink import EVENTS_ENTITY, RerunSink
 from alp3d_viz.record.rrd_io import RecordingError, read_events, read_recording
@@ -413,13 +414,16 @@ def test_kill_9_during_step_3_keeps_steps_1_and_2(tmp_path: Path) -> None:
     assert len(steps) < len(STEPS)
 
 
-def _write_rows(path: Path, texts: list[str], fmt: int | None) -> None:
+def _write_rows(path: Path, texts: list[str], fmt: int | None,
+                blobs: list[bytes] | None = None) -> None:
     rec = rr.RecordingStream("alp3d", recording_id=path.stem)
     rec.save(str(path))
     if fmt is not None:
         rec.log(EVENTS_ENTITY, rr.AnyValues(format=fmt), static=True)
+    columns = (rr.AnyValues.columns(json=texts) if blobs is None else rr.AnyValues.columns(
+        json=texts, blob=[np.frombuffer(b, np.uint8) for b in blobs]))
     rec.send_columns(EVENTS_ENTITY, indexes=[rr.TimeColumn("event", sequence=range(len(texts)))],
-                     columns=rr.AnyValues.columns(json=texts))
+                     columns=columns)
     rec.flush()
     rec.disconnect()
 
@@ -433,7 +437,7 @@ def test_format_1_files_are_read_and_newer_formats_refused_by_name(recording,
     assert stream_hash(read_events(old)) == stream_hash(some)
     newer = tmp_path / "format9.rrd"
     _write_rows(newer, [encode_event(e)[0] for e in some], 9)
-    with pytest.raises(RecordingError, match=r"format 9; this alp3d reads formats 1 to 3"):
+    with pytest.raises(RecordingError, match=r"format 9; this alp3d reads formats 1 to 4"):
         read_events(newer)
 
 
@@ -460,20 +464,64 @@ def test_format_2_frames_read_as_they_were_stored(recording, tmp_path: Path) -> 
     assert frames
     old = tmp_path / "format2.rrd"
     rows = [_format2_row(e) for e in frames]
-    rec = rr.RecordingStream("alp3d", recording_id="format2")
-    rec.save(str(old))
-    rec.log(EVENTS_ENTITY, rr.AnyValues(format=2), static=True)
-    rec.send_columns(EVENTS_ENTITY, indexes=[rr.TimeColumn("event", sequence=range(len(rows)))],
-                     columns=rr.AnyValues.columns(json=[t for t, _ in rows],
-                                                  blob=[np.frombuffer(b, np.uint8)
-                                                        for _, b in rows]))
-    rec.flush()
-    rec.disconnect()
+    _write_rows(old, [t for t, _ in rows], 2, [b for _, b in rows])
     back = read_events(old)
     for got, want in zip(back, frames, strict=True):  # the 1 mm steps read back alike
         assert got.rgb is None
         np.testing.assert_array_equal(got.depth, want.depth)
         np.testing.assert_array_equal(got.segmentation, want.segmentation)
+
+
+def test_format_3_rows_with_base64_arrays_are_still_read(recording, tmp_path: Path) -> None:
+    _, _, events = recording
+    some = [e for e in events if not isinstance(e, RealFrame)][:40]
+    frame = next(e for e in events if isinstance(e, RealFrame) and e.depth is not None)
+    assert frame.depth is not None and frame.segmentation is not None
+    # Format 3 kept every array but the pixels as base64 inside the text.
+    texts, blobs = [json.dumps(event_to_dict(e)) for e in some], [b""] * len(some)
+    d = event_to_dict(dataclasses.replace(frame, rgb=None, depth=None, segmentation=None))
+    depth, seg = zlib.compress(frame.depth.tobytes()), zlib.compress(frame.segmentation.tobytes())
+    d["depth"] = {"__img__": ["zlib", "<f4", list(frame.depth.shape), 0, len(depth)]}
+    d["segmentation"] = {"__img__": ["zlib", "<i2", list(frame.segmentation.shape), len(depth),
+                                     len(depth) + len(seg)]}
+    old = tmp_path / "format3.rrd"
+    _write_rows(old, [*texts, json.dumps(d)], 3, [*blobs, depth + seg])
+    back = read_events(old)
+    assert stream_hash(back[:-1]) == stream_hash(some)
+    np.testing.assert_array_equal(back[-1].depth, frame.depth)  # type: ignore[attr-defined]
+    assert stream_hash([dataclasses.replace(back[-1], rgb=None)]) == stream_hash(
+        [dataclasses.replace(frame, rgb=None)])
+
+
+def _arrays(value: object) -> list[np.ndarray]:
+    if isinstance(value, np.ndarray):
+        return [value]
+    return [a for v in value for a in _arrays(v)] if isinstance(value, tuple) else []
+
+
+def _stored(value: object) -> list[list[object]]:
+    if isinstance(value, dict):
+        return [value["__nd__"]] if "__nd__" in value else []
+    return [s for v in value for s in _stored(v)] if isinstance(value, list) else []
+
+
+def test_event_arrays_are_stored_as_raw_bytes_in_the_blob(recording) -> None:
+    _, _, events = recording
+    kinds = set()
+    for e in events:
+        if isinstance(e, RealFrame):
+            continue
+        text, blob = encode_event(e)
+        fields = json.loads(text)
+        stored = [s for v in fields.values() for s in _stored(v)]
+        arrays = [a for f in dataclasses.fields(e) for a in _arrays(getattr(e, f.name))]
+        assert len(stored) == len(arrays)
+        assert all(len(s) == 4 for s in stored)  # dtype, shape, start, end: no text copy
+        assert len(blob) == sum(a.nbytes for a in arrays)
+        if arrays:
+            kinds.add(e.kind)
+        assert stream_hash([decode_event(text, blob)]) == stream_hash([e])
+    assert len(kinds) >= 5
 
 
 def test_each_command_on_a_recording_calls_on_point_once_its_state_is_in_place(

@@ -1,8 +1,9 @@
-"""How a recording stores raw events (recording format 3).
+"""How a recording stores raw events (recording format 4).
 
 Each event is one row of the ``events`` entity: a ``json`` text with its fields and a
-``blob`` of bytes. Arrays travel inside the JSON as dtype, shape and raw bytes, except the
-pixels of camera frames (real and imagined), which go into the blob as encoded images:
+``blob`` of bytes. The text holds scalars, lists and names; every array is its dtype and
+shape in the text (``__nd__``) and its raw bytes in the blob, where the text says. The pixels
+of camera frames (real and imagined) go into the blob as encoded images (``__img__``):
 
 * RGB as JPEG at quality :data:`JPEG_QUALITY` (lossless: PNG); a real frame's RGB that the
   recording also shows as a camera image is not stored twice: the event names that image's
@@ -15,8 +16,9 @@ pixels of camera frames (real and imagined), which go into the blob as encoded i
 zlib, unlike PNG's encoder, lets other threads run while it works, and at level 3 it takes a
 quarter of the time of the 16-bit PNGs of format 2 for about 25% more bytes.
 
-Formats 1 (events as ``j:`` JSON, or ``z:`` zlib-compressed base64 JSON) and 2 (depth and
-segmentation as 16-bit PNGs) are still read.
+Formats 1 (events as ``j:`` JSON, or ``z:`` zlib-compressed base64 JSON), 2 (depth and
+segmentation as 16-bit PNGs) and 3 (arrays other than pixels as base64 inside the text) are
+still read.
 """
 
 from __future__ import annotations
@@ -34,7 +36,6 @@ from PIL import Image
 
 from alp3d_core.events import Event, event_from_dict
 from alp3d_core.events.codec import encode_value
-from alp3d_core.events.codec import event_to_dict as _event_to_dict
 
 __all__ = ["FORMAT", "JPEG_QUALITY", "MissingImage", "decode_event", "encode_event", "jpeg"]
 
@@ -42,7 +43,7 @@ __all__ = ["FORMAT", "JPEG_QUALITY", "MissingImage", "decode_event", "encode_eve
 class MissingImage(ValueError):
     """A frame's RGB lives in a camera image the file does not hold (it was cut short)."""
 
-FORMAT = 3
+FORMAT = 4
 JPEG_QUALITY = 90
 _PIXELS = ("rgb", "depth", "segmentation")
 _DEPTH_STEP_M = 1e-3
@@ -94,32 +95,71 @@ def jpeg(rgb: NDArray[np.uint8]) -> bytes:
     return buf.getvalue()
 
 
+_FIELDS: dict[type, tuple[str, ...]] = {}  # an event type's field names, in order
+
+
+def _fields(event: Event) -> tuple[str, ...]:
+    names = _FIELDS.get(type(event))
+    if names is None:
+        names = _FIELDS[type(event)] = tuple(
+            f.name for f in dataclasses.fields(event))  # type: ignore[arg-type]
+    return names
+
+
+def _encode_field(value: Any, blob: bytearray) -> Any:
+    """A field for the text; its arrays' bytes appended to ``blob``."""
+    if isinstance(value, np.ndarray):
+        if value.dtype.hasobject:
+            raise ValueError(f"an event array of dtype {value.dtype} cannot be stored")
+        arr = np.ascontiguousarray(value)
+        start = len(blob)
+        blob += arr.tobytes()
+        return {"__nd__": [arr.dtype.str, list(arr.shape), start, len(blob)]}
+    if isinstance(value, tuple):
+        return [_encode_field(v, blob) for v in value]
+    return encode_value(value)
+
+
+def _decode_field(value: Any, blob: bytes) -> Any:
+    """Inverse of :func:`_encode_field`; what it leaves (format 3's base64 arrays,
+    non-finite floats) :func:`event_from_dict` decodes."""
+    if isinstance(value, dict):
+        nd = value.get("__nd__")
+        if nd is not None and len(nd) == 4:
+            dtype, shape, start, end = nd
+            return np.frombuffer(blob[start:end], dtype=np.dtype(dtype)).reshape(shape).copy()
+        return value
+    if isinstance(value, list):
+        return [_decode_field(v, blob) for v in value]
+    return value
+
+
 def encode_event(event: Event, *, lossless: bool = False,
                  rgb_ref: str | None = None) -> tuple[str, bytes]:
-    """An event as stored in a recording: (JSON text, blob of encoded frames). ``rgb_ref``:
-    the entity whose JPEG at this event's index holds the frame's RGB (not stored again)."""
-    if not any(f.name in _PIXELS for f in dataclasses.fields(event)):  # type: ignore[arg-type]
-        return json.dumps(_event_to_dict(event), separators=(",", ":")), b""
+    """An event as stored in a recording: (JSON text, blob of raw arrays and encoded frames).
+    ``rgb_ref``: the entity whose JPEG at this event's index holds the frame's RGB (not
+    stored again)."""
     out: dict[str, Any] = {"kind": event.kind}
     blob = bytearray()
-    for f in dataclasses.fields(event):  # type: ignore[arg-type]
-        value = getattr(event, f.name)
-        if f.name == "rgb" and rgb_ref is not None and isinstance(value, np.ndarray):
-            out[f.name] = {"__img__": ["ref", value.dtype.str, list(value.shape), rgb_ref]}
-        elif f.name in _PIXELS and isinstance(value, np.ndarray):
-            codec, data = _encode_pixels(f.name, value, lossless)
-            out[f.name] = {"__img__": [codec, value.dtype.str, list(value.shape), len(blob),
-                                       len(blob) + len(data)]}
+    for name in _fields(event):
+        value = getattr(event, name)
+        if name == "rgb" and rgb_ref is not None and isinstance(value, np.ndarray):
+            out[name] = {"__img__": ["ref", value.dtype.str, list(value.shape), rgb_ref]}
+        elif name in _PIXELS and isinstance(value, np.ndarray):
+            codec, data = _encode_pixels(name, value, lossless)
+            out[name] = {"__img__": [codec, value.dtype.str, list(value.shape), len(blob),
+                                     len(blob) + len(data)]}
             blob += data
         else:
-            out[f.name] = encode_value(value)
+            out[name] = _encode_field(value, blob)
     return json.dumps(out, separators=(",", ":")), bytes(blob)
 
 
 def decode_event(text: str, blob: bytes = b"",
                  image: Callable[[str], bytes | None] | None = None) -> Event:
-    """Inverse of :func:`encode_event`; also reads format 1 texts. ``image(entity)``: the
-    encoded image that entity holds at this event's index (for ``ref`` frames)."""
+    """Inverse of :func:`encode_event`; also reads the rows of formats 1 to 3.
+    ``image(entity)``: the encoded image that entity holds at this event's index (for
+    ``ref`` frames)."""
     if text.startswith("j:"):
         return event_from_dict(json.loads(text[2:]))
     if text.startswith("z:"):
@@ -140,4 +180,6 @@ def decode_event(text: str, blob: bytes = b"",
                 d[k] = _decode_pixels("jpeg", dtype, shape, data)
             else:
                 d[k] = _decode_pixels(codec, dtype, shape, blob[where[0]:where[1]])
+        else:
+            d[k] = _decode_field(v, blob)
     return event_from_dict(d)

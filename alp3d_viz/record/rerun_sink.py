@@ -14,7 +14,7 @@ global one). Entity layout::
     metrics/task/*, metrics/planner/*   best Q, distance, success; simulations per cycle
     log                         a text log of events
     events                      every event (JSON text, frames as encoded images), in order:
-                                the file alone rebuilds them (``record.codec``, format 3)
+                                the file alone rebuilds them (``record.codec``, format 4)
 
 Timelines: ``event`` (index of the event), ``simulation``, ``action``, ``step``, ``episode``.
 The recording is flushed at the end of every E3 step, so a crash or Ctrl-C leaves a file that
