@@ -1,8 +1,9 @@
 """How events travel as plain data: a lossless, JSON-ready encoding of their fields, and a
 fast positional constructor for the events the planner sends once per node.
 
-Arrays travel as dtype, shape and raw bytes; non-finite floats by name. Nothing here knows
-the event types: :mod:`alp3d_core.events.types` uses it.
+Arrays travel as dtype, shape and raw bytes, the bytes as base64 text or, given a ``blob``,
+appended to it with their place; non-finite floats by name. Nothing here knows the event
+types: :mod:`alp3d_core.events.types` uses it.
 """
 
 from __future__ import annotations
@@ -18,13 +19,21 @@ import numpy as np
 __all__ = ["decode_value", "encode_value", "event_to_dict", "positional_constructor"]
 
 
-def encode_value(value: Any) -> Any:
+def encode_value(value: Any, blob: bytearray | None = None) -> Any:
+    """``value`` as JSON-ready data; with ``blob``, its arrays' bytes are appended there and
+    the data names their place (start, end) instead of holding them."""
     if isinstance(value, np.ndarray):
+        if value.dtype.hasobject:
+            raise ValueError(f"an array of dtype {value.dtype} cannot be encoded")
         arr = np.ascontiguousarray(value)
+        if blob is not None:
+            start = len(blob)
+            blob += arr.tobytes()
+            return {"__nd__": [arr.dtype.str, list(arr.shape), start, len(blob)]}
         data = base64.b64encode(arr.tobytes()).decode()
         return {"__nd__": [arr.dtype.str, list(arr.shape), data]}
     if isinstance(value, tuple):
-        return [encode_value(v) for v in value]
+        return [encode_value(v, blob) for v in value]
     if isinstance(value, np.generic):
         return value.item()
     if isinstance(value, float) and not np.isfinite(value):
@@ -32,14 +41,19 @@ def encode_value(value: Any) -> Any:
     return value
 
 
-def decode_value(value: Any) -> Any:
+def decode_value(value: Any, blob: bytes = b"") -> Any:
+    """Inverse of :func:`encode_value`; ``blob``: the bytes its arrays were appended to."""
     if isinstance(value, dict) and "__nd__" in value:
-        dtype, shape, data = value["__nd__"]
-        return np.frombuffer(base64.b64decode(data), dtype=np.dtype(dtype)).reshape(shape).copy()
+        dtype, shape, *where = value["__nd__"]
+        if len(where) not in (1, 2):
+            raise ValueError(f"an array is [dtype, shape, base64] or [dtype, shape, start, "
+                             f"end], not {value['__nd__']!r}")
+        data = blob[where[0]:where[1]] if len(where) == 2 else base64.b64decode(where[0])
+        return np.frombuffer(data, dtype=np.dtype(dtype)).reshape(shape).copy()
     if isinstance(value, dict) and "__float__" in value:
         return float(value["__float__"])
     if isinstance(value, list):
-        return tuple(decode_value(v) for v in value)
+        return tuple(decode_value(v, blob) for v in value)
     return value
 
 

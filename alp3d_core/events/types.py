@@ -274,8 +274,9 @@ EVENT_TYPES: dict[str, type[Event]] = {
 }
 
 
-def event_from_dict(data: dict[str, Any]) -> Event:
-    """Rebuild an event from :func:`event_to_dict` output.
+def event_from_dict(data: dict[str, Any], blob: bytes = b"") -> Event:
+    """Rebuild an event from :func:`event_to_dict` output (``blob``: the bytes its arrays
+    were appended to, when they were; see :func:`~alp3d_core.events.codec.encode_value`).
 
     Raises:
         ValueError: the kind is unknown or fields are missing.
@@ -284,7 +285,7 @@ def event_from_dict(data: dict[str, Any]) -> Event:
     cls = EVENT_TYPES.get(str(kind))
     if cls is None:
         raise ValueError(f"unknown event kind {kind!r}; expected one of {sorted(EVENT_TYPES)}")
-    kwargs = {k: decode_value(v) for k, v in data.items() if k != "kind"}
+    kwargs = {k: decode_value(v, blob) for k, v in data.items() if k != "kind"}
     try:
         return cls(**kwargs)
     except TypeError as exc:

@@ -106,34 +106,6 @@ def _fields(event: Event) -> tuple[str, ...]:
     return names
 
 
-def _encode_field(value: Any, blob: bytearray) -> Any:
-    """A field for the text; its arrays' bytes appended to ``blob``."""
-    if isinstance(value, np.ndarray):
-        if value.dtype.hasobject:
-            raise ValueError(f"an event array of dtype {value.dtype} cannot be stored")
-        arr = np.ascontiguousarray(value)
-        start = len(blob)
-        blob += arr.tobytes()
-        return {"__nd__": [arr.dtype.str, list(arr.shape), start, len(blob)]}
-    if isinstance(value, tuple):
-        return [_encode_field(v, blob) for v in value]
-    return encode_value(value)
-
-
-def _decode_field(value: Any, blob: bytes) -> Any:
-    """Inverse of :func:`_encode_field`; what it leaves (format 3's base64 arrays,
-    non-finite floats) :func:`event_from_dict` decodes."""
-    if isinstance(value, dict):
-        nd = value.get("__nd__")
-        if nd is not None and len(nd) == 4:
-            dtype, shape, start, end = nd
-            return np.frombuffer(blob[start:end], dtype=np.dtype(dtype)).reshape(shape).copy()
-        return value
-    if isinstance(value, list):
-        return [_decode_field(v, blob) for v in value]
-    return value
-
-
 def encode_event(event: Event, *, lossless: bool = False,
                  rgb_ref: str | None = None) -> tuple[str, bytes]:
     """An event as stored in a recording: (JSON text, blob of raw arrays and encoded frames).
@@ -151,7 +123,7 @@ def encode_event(event: Event, *, lossless: bool = False,
                                      len(blob) + len(data)]}
             blob += data
         else:
-            out[name] = _encode_field(value, blob)
+            out[name] = encode_value(value, blob)
     return json.dumps(out, separators=(",", ":")), bytes(blob)
 
 
@@ -180,6 +152,4 @@ def decode_event(text: str, blob: bytes = b"",
                 d[k] = _decode_pixels("jpeg", dtype, shape, data)
             else:
                 d[k] = _decode_pixels(codec, dtype, shape, blob[where[0]:where[1]])
-        else:
-            d[k] = _decode_field(v, blob)
-    return event_from_dict(d)
+    return event_from_dict(d, blob)

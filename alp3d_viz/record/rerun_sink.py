@@ -13,7 +13,7 @@ global one). Entity layout::
     imagined                    imagined frames of evaluated nodes (all, or every k-th)
     metrics/task/*, metrics/planner/*   best Q, distance, success; simulations per cycle
     log                         a text log of events
-    events                      every event (JSON text, frames as encoded images), in order:
+    events                      every event, in order (JSON text; arrays, frames in a blob):
                                 the file alone rebuilds them (``record.codec``, format 4)
 
 Timelines: ``event`` (index of the event), ``simulation``, ``action``, ``step``, ``episode``.
