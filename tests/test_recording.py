@@ -40,6 +40,8 @@ from alp3d_core.events import (
     StepEnded,
 )
 from alp3d_core.events.codec import event_to_dict
+from alp3d_viz.bench.chromium import free_port
+from alp3d_viz.live.app import LiveApp
 from alp3d_viz.live.view_state import ViewState
 from alp3d_viz.record.codec import decode_event, encode_event
 from alp3d_viz.record.recorder import record_episodes
@@ -546,6 +548,22 @@ def test_each_command_on_a_recording_calls_on_point_once_its_state_is_in_place(
         assert len(seen) == 5  # a refused jump moved nothing
     finally:
         session.close()
+
+
+def test_a_step_on_a_recording_is_drawn_at_once_not_at_the_next_tick(recording) -> None:
+    # The draw loop polls rarely here; only the session's on_point can bring the redraw.
+    _, _, events = recording
+    session = RecordedSession(events)
+    app = LiveApp(session.config, port=free_port(), session=session, start_playing=False)
+    try:
+        app.paused_tick_s = 120.0
+        time.sleep(0.5)  # the loop's current short wait ends; the next one is long
+        session.step("cycle")
+        shown = f"event {session.position} of {session.length}"
+        assert wait_until(lambda: shown in app.readouts.status_md.content, timeout=20), \
+            app.readouts.status_md.content
+    finally:
+        app.close()
 
 
 def test_a_slow_recorder_writes_the_same_chunks(tmp_path: Path,

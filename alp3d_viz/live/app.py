@@ -52,6 +52,10 @@ def check_port_free(host: str, port: int) -> None:
 class LiveApp:
     """The live debugger: a viser server, its GUI and the drawing loop."""
 
+    # How often the draw loop looks for progress when nothing wakes it (seconds).
+    paused_tick_s = 0.12
+    playing_tick_s = 0.5
+
     def __init__(self, config: AgentConfig, *, host: str = "127.0.0.1", port: int = 8080,
                  seed: int = 0, episode: int = 0, results: str | None = None,
                  speed: float = 1.0, start_playing: bool = True, first_cycle: bool = False,
@@ -95,6 +99,7 @@ class LiveApp:
                                      on_point=self._wake.set, scene_config=scene_config)
         else:
             session.attach(self.view, reset=self.view.reset)
+            session.on_point = self._wake.set  # a step, back step or jump redraws at once
         self.session: Session = session
         self._speed = min(20.0, max(0.0, speed))
         self.session.set_speed(self._speed)
@@ -217,7 +222,8 @@ class LiveApp:
         while not self._stop.is_set():
             # Wakes at once when the session reaches a pause point, else a few times a second
             # for progress.
-            if self._wake.wait(0.5 if self.session.status().playing else 0.12):
+            if self._wake.wait(self.playing_tick_s if self.session.status().playing
+                               else self.paused_tick_s):
                 self._wake.clear()
             if self._stop.is_set():
                 return
