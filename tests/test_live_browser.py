@@ -10,10 +10,12 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from alp3d_core import AgentConfig, Alp3dError, MCTSConfig
 from alp3d_viz.live.app import LiveApp
+from alp3d_viz.live.world_view import floor_grid
 from alp3d_viz.record.rrd_io import read_events
 from alp3d_viz.session import RecordedSession
 from tests.browser import browser_context, free_port, wait_until
@@ -159,3 +161,15 @@ def test_stepping_a_recording_compiles_no_shader_again() -> None:
         for label in ("Step one planning cycle", "Step one physical action") * 3:
             step(label)
         assert page.evaluate("window.__alp3dShaders") == 0
+
+
+def test_the_floor_grid_is_lines_every_cell_with_sections_and_border() -> None:
+    cells, sections = floor_grid(centre=(0.4, 0.0), half=1.0, cell=0.1, every=5)
+    both = np.concatenate([cells, sections])
+    assert both.shape == (2 * 21, 2, 3) and sections.shape == (2 * 5, 2, 3)
+    assert np.allclose(both[..., 2], 0.0005)  # on the floor, just above it
+    along_y = both[both[:, 0, 0] == both[:, 1, 0]]  # lines of constant x
+    assert np.allclose(np.sort(along_y[:, 0, 0]), 0.4 + np.linspace(-1.0, 1.0, 21), atol=1e-6)
+    assert np.allclose(np.sort(sections[sections[:, 0, 0] == sections[:, 1, 0]][:, 0, 0]),
+                       [-0.6, -0.1, 0.4, 0.9, 1.4], atol=1e-6)
+    assert np.allclose(both[..., 1].min(), -1.0) and np.allclose(both[..., 1].max(), 1.0)

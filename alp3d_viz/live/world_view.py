@@ -33,6 +33,24 @@ def _xyz(p: NDArray[np.float64]) -> tuple[float, float, float]:
     return float(p[0]), float(p[1]), float(p[2])
 
 
+def floor_grid(centre: tuple[float, float], half: float, cell: float,
+               every: int) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+    """Line segments (n, 2, 3) of a square grid on the floor, ``2 * half`` wide around
+    ``centre``, a line each ``cell`` (``2 * half`` a whole number of cells): the plain lines,
+    and every ``every``-th with the border (the sections)."""
+    n = round(2 * half / cell)
+    cx, cy = centre
+    z = 0.0005  # just above the floor, so the arm's base never hides in it
+    plain: list[list[list[float]]] = []
+    section: list[list[list[float]]] = []
+    for k in range(n + 1):
+        off = -half + k * cell
+        lines = section if k % every == 0 or k == n else plain
+        lines.append([[cx + off, cy - half, z], [cx + off, cy + half, z]])
+        lines.append([[cx - half, cy + off, z], [cx + half, cy + off, z]])
+    return np.array(plain, np.float32).reshape(-1, 2, 3), np.array(section, np.float32)
+
+
 class WorldView:
     """Draws the world part of the scene from the view state's episode facts."""
 
@@ -59,8 +77,14 @@ class WorldView:
 
     def _build_static(self) -> None:
         sc = self.server.scene
-        sc.add_grid("/grid", width=2.0, height=2.0, cell_size=0.1, section_size=0.5,
-                    position=(0.4, 0.0, 0.0005))
+        # The floor grid as thin lines rather than viser's grid plane: the plane's shader runs
+        # for every pixel of the floor, which in software WebGL is about a third of a frame;
+        # lines cost only the pixels they cover, and look the same.
+        cells, sections = floor_grid(centre=(0.4, 0.0), half=1.0, cell=0.1, every=5)
+        sc.add_line_segments("/grid/cells", cells, (200, 200, 200), thickness=1.0,
+                             thickness_units="screen")
+        sc.add_line_segments("/grid/sections", sections, (140, 140, 140), thickness=1.5,
+                             thickness_units="screen")
         lo, hi = np.array(self.scene.config.target_box_min), np.array(
             self.scene.config.target_box_max)
         corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
