@@ -78,8 +78,8 @@ class WorldView:
     def _build_static(self) -> None:
         sc = self.server.scene
         # The floor grid as thin lines rather than viser's grid plane: the plane's shader runs
-        # for every pixel of the floor, which in software WebGL is about a third of a frame;
-        # lines cost only the pixels they cover, and look the same.
+        # for every pixel of the floor, about a quarter of a frame in software WebGL; the 42
+        # lines cost only the pixels they cover (about a tenth), and look the same.
         cells, sections = floor_grid(centre=(0.4, 0.0), half=1.0, cell=0.1, every=5)
         sc.add_line_segments("/grid/cells", cells, (200, 200, 200), thickness=1.0,
                              thickness_units="screen")
