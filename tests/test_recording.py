@@ -40,7 +40,6 @@ from alp3d_core.events import (
     StepEnded,
 )
 from alp3d_core.events.codec import event_to_dict
-from alp3d_viz.bench.chromium import free_port
 from alp3d_viz.live.app import LiveApp
 from alp3d_viz.live.view_state import ViewState
 from alp3d_viz.record.codec import decode_event, encode_event
@@ -48,7 +47,7 @@ from alp3d_viz.record.recorder import record_episodes
 from alp3d_viz.record.rerun_sink import EVENTS_ENTITY, RerunSink
 from alp3d_viz.record.rrd_io import RecordingError, read_events, read_recording
 from alp3d_viz.session import RecordedSession
-from tests.browser import wait_until
+from tests.browser import free_port, wait_until
 
 CFG = AgentConfig(mcts=MCTSConfig(budget_sims=24))
 

@@ -96,10 +96,10 @@ class LiveApp:
         self.recorded = session is not None
         if session is None:
             session = PlannerSession(config, seed=seed, episode=episode, sinks=[self.view],
-                                     on_point=self._wake.set, scene_config=scene_config)
+                                     scene_config=scene_config)
         else:
             session.attach(self.view, reset=self.view.reset)
-            session.on_point = self._wake.set  # a step, back step or jump redraws at once
+        session.on_point = self._wake.set  # a stop (a step, a jump) redraws at once
         self.session: Session = session
         self._speed = min(20.0, max(0.0, speed))
         self.session.set_speed(self._speed)
