@@ -11,6 +11,7 @@ import pytest
 from alp3d_core.config import MCTSConfig, SamplerConfig
 from alp3d_core.events import Backups, Emitter, ListSink, NodeExpanded
 from alp3d_core.frames import Frame
+from alp3d_core.perception.memory import AnchorMemory, StepAnchor
 from alp3d_core.planning.mcts import MCTSPlanner
 from alp3d_core.planning.samplers import make_sampler
 from alp3d_core.planning.selection import RootTable, root_table
@@ -255,3 +256,27 @@ def test_same_seed_same_tree(scene: E3Scene, bridge: KinematicBridge) -> None:
         trees.append(p.snapshot())
     np.testing.assert_array_equal(trees[0].c2w, trees[1].c2w)
     np.testing.assert_array_equal(trees[0].visits, trees[1].visits)
+
+
+def test_a_return_to_the_anchor_a_node_sits_at_is_not_offered(scene: E3Scene,
+                                                              bridge: KinematicBridge) -> None:
+    """At a step's root the arm is at the newest anchor: "returning" there is staying still
+    (an action of about 1e-17 rad that FK's rounding may rank a hair closer), never a
+    candidate; from elsewhere, a return that brings the TCP closer is offered."""
+    memory = AnchorMemory()
+    goal = GOAL.position
+    cfg = SamplerConfig(kind="directed")
+    sampler = make_sampler(cfg, bridge, memory)
+    at = bridge.clip(scene.home_q + bridge.dls_step(scene.home_q, goal, damping=cfg.damping,
+                                                    max_step=cfg.max_step_rad))
+    memory.store_step(StepAnchor(step=1, goal_label="A", goal_position=goal, c2w=bridge.c2w(at),
+                                 tcp=bridge.tcp(at), q=at))
+    rng = np.random.default_rng(0)
+    # Nudged by rounding-sized amounts, as the same configuration reached along other paths.
+    for k in range(20):
+        q = at + rng.normal(0.0, 1e-16, size=7) * (k > 0)
+        assert sampler.sample(q, goal, rng, 4).shape == (4, 7)
+    # From home, which is further from the goal, the return is the extra candidate.
+    away = sampler.sample(scene.home_q, goal, rng, 4)
+    assert away.shape == (5, 7)
+    np.testing.assert_allclose(away[4], at - scene.home_q)

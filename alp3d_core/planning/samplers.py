@@ -28,6 +28,12 @@ __all__ = ["AnchorReturnSampler", "CandidateSampler", "DirectedSampler", "JointG
 
 F64 = NDArray[np.float64]
 
+# How much closer to the goal a return to an anchor must bring the TCP to be offered. A node
+# that sits at an anchor (a step's root is where the arm stopped, and that is an anchor) would
+# otherwise get a "return" of about 1e-17 rad whenever FK's last-bit rounding put the anchor
+# a hair closer: a copy of staying still, and a tree that depended on the CPU's rounding.
+MIN_GAIN_M = 1e-9
+
 
 class CandidateSampler(Protocol):
     """Draws ``n`` candidate joint actions (n, 7) at configuration q (7,)."""
@@ -107,7 +113,7 @@ class AnchorReturnSampler:
         extra = []
         for qa in targets:
             qa = self.bridge.clip(qa)
-            if float(np.linalg.norm(self.bridge.tcp(qa) - goal)) < here:
+            if float(np.linalg.norm(self.bridge.tcp(qa) - goal)) < here - MIN_GAIN_M:
                 extra.append(qa - q)
         return np.vstack([out, *extra]) if extra else out
 
