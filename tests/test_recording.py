@@ -31,7 +31,9 @@ from alp3d_core import (
 )
 from alp3d_core.e3.episode import EpisodeRunner
 from alp3d_core.events import (
+    ActionChosen,
     AnchorUpdated,
+    Backups,
     BaseSink,
     ListSink,
     NodeExpanded,
@@ -41,6 +43,7 @@ from alp3d_core.events import (
 )
 from alp3d_core.events.codec import event_to_dict
 from alp3d_viz.live.app import LiveApp
+from alp3d_viz.live.tables import status_text
 from alp3d_viz.live.view_state import ViewState
 from alp3d_viz.record.codec import decode_event, encode_event
 from alp3d_viz.record.recorder import record_episodes
@@ -586,3 +589,43 @@ def test_a_slow_recorder_writes_the_same_chunks(tmp_path: Path,
     record_episodes(CFG, seed=0, episodes=[3], out=slow, frames=False, imagined_every=0,
                     progress=False)
     assert chunks(slow) == chunks(fast)
+
+
+def test_the_status_counts_a_recordings_cycles_as_a_live_run_does(tmp_path: Path) -> None:
+    """Per episode, the cycles done and the simulations of the cycle just done or under way
+    (a recording used to show 0 simulations for every cycle, and counted cycles on into the
+    next episode)."""
+    out = tmp_path / "two.rrd"
+    record_episodes(CFG, seed=0, episodes=[1, 2], out=out, frames=False, progress=False)
+    events = read_events(out)
+    per_cycle, sims = [], 0  # from the stream: a cycle's backups, one path per simulation
+    for e in events:
+        if isinstance(e, Backups):
+            sims += len(e.paths)
+        elif isinstance(e, ActionChosen):
+            per_cycle.append(sims)
+            sims = 0
+    session = RecordedSession(events)
+    try:
+        shown: list[int] = []
+        cycles: list[tuple[int, int]] = []
+        while True:
+            session.step("cycle")
+            st = session.status()
+            if st.finished:
+                break
+            assert not st.planning
+            shown.append(st.cycle_simulations)
+            cycles.append((session.episode, st.cycles))
+        assert shown == per_cycle and max(shown) == CFG.mcts.budget_sims
+        second = [c for ep, c in cycles if ep == 2]
+        assert second and second[0] == 1 and second == list(range(1, len(second) + 1))
+        # Paused inside a cycle: the cycle under way and how far it has gone.
+        session.seek(0)
+        session.step("cycle")
+        session.step("simulation")
+        st = session.status()
+        assert st.planning and st.cycles == 1 and st.cycle_simulations == 1
+        assert "in cycle 2, 1 simulation of 24 so far" in status_text(st, session.snapshot()[1])
+    finally:
+        session.close()

@@ -87,8 +87,14 @@ def status_text(st: SessionStatus, snap: TreeSnapshot | None) -> str:
         if 0 < st.node_cap <= snap.size:
             tree += (f" · **tree-size cap reached** ({snap.size:,} nodes this episode, cap "
                      f"{st.node_cap:,}): simulations go on, the tree no longer grows")
-    cycle = (f"cycle {st.cycles} done, {st.cycle_simulations} simulations{tree}"
-             if st.cycles else "no planning cycle yet")
+    sims = f"{st.cycle_simulations} simulation{'' if st.cycle_simulations == 1 else 's'}"
+    if st.planning:  # paused (or running) inside a cycle: the one under way
+        of = f" of {st.budget}" if st.budget else ""
+        cycle = f"in cycle {st.cycles + 1}, {sims}{of} so far{tree}"
+    elif st.cycles:
+        cycle = f"cycle {st.cycles} done, {sims}{tree}"
+    else:
+        cycle = "no planning cycle yet"
     hint = ""
     if not st.running and st.cycles <= 1 and not st.finished:
         hint = "\n\nPress **Play**, or a **Step** button, to go on; click a node to inspect it."

@@ -15,14 +15,43 @@ from alp3d_core.events import EventSink
 from alp3d_core.planning import TreeSnapshot
 from alp3d_core.world_models.latent import LatentWorldModel
 
-__all__ = ["GRANULARITIES", "STOPS", "Rewindable", "Session", "SessionStatus", "Waitable",
-           "change_message", "settings_change"]
+__all__ = ["GRANULARITIES", "STOPS", "PointCounts", "Rewindable", "Session", "SessionStatus",
+           "Waitable", "change_message", "settings_change"]
 
 # Pause points, finest first. Stepping "one X" runs until the next pause point in STOPS[X]:
 # the next X (a simulation step also stops at a cycle end, since greedy agents have none).
 GRANULARITIES = ("simulation", "cycle", "action", "step", "episode")
 STOPS = {"simulation": ("simulation", "cycle"), "cycle": ("cycle",), "action": ("action",),
          "step": ("step",), "episode": ("episode",)}
+
+
+@dataclass
+class PointCounts:
+    """What a session counts at pause points: this episode's and the session's (a live run
+    counts as it goes; a recording counts once, for every position)."""
+
+    cycles: int = 0
+    simulations: int = 0
+    total_simulations: int = 0  # all episodes of the session
+    in_cycle: bool = False
+    cycle_simulations: int = 0  # of the current (or last) cycle
+
+    def count(self, point: str) -> None:
+        """One more pause point."""
+        if point == "simulation":
+            if not self.in_cycle:
+                self.in_cycle, self.cycle_simulations = True, 0
+            self.cycle_simulations += 1
+            self.simulations += 1
+            self.total_simulations += 1
+        elif point == "cycle":
+            self.cycles += 1
+            self.in_cycle = False
+
+    def new_episode(self) -> None:
+        """Counts of an episode start afresh; the session's go on."""
+        self.cycles = self.simulations = self.cycle_simulations = 0
+        self.in_cycle = False
 
 
 @dataclass(frozen=True, slots=True)

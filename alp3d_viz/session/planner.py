@@ -12,7 +12,6 @@ import logging
 import threading
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
 from alp3d_core.config import AgentConfig, MCTSConfig, SceneConfig
 from alp3d_core.e3 import EpisodeResult, EpisodeRunner
@@ -22,6 +21,7 @@ from alp3d_core.world_models.latent import LatentWorldModel
 from alp3d_viz.session.base import (
     GRANULARITIES,
     STOPS,
+    PointCounts,
     SessionStatus,
     Waitable,
     change_message,
@@ -31,33 +31,6 @@ from alp3d_viz.session.base import (
 __all__ = ["PlannerSession"]
 
 _log = logging.getLogger("alp3d.live")
-
-@dataclass
-class _Counts:
-    """What the session counts at pause points: this episode's and the session's."""
-
-    cycles: int = 0
-    simulations: int = 0
-    total_simulations: int = 0  # all episodes of the session
-    in_cycle: bool = False
-    cycle_simulations: int = 0  # of the current (or last) cycle
-
-    def count(self, point: str) -> None:
-        """One more pause point."""
-        if point == "simulation":
-            if not self.in_cycle:
-                self.in_cycle, self.cycle_simulations = True, 0
-            self.cycle_simulations += 1
-            self.simulations += 1
-            self.total_simulations += 1
-        elif point == "cycle":
-            self.cycles += 1
-            self.in_cycle = False
-
-    def new_episode(self) -> None:
-        """Counts of an episode start afresh; the session's go on."""
-        self.cycles = self.simulations = self.cycle_simulations = 0
-        self.in_cycle = False
 
 
 def _failure_line(exc: Exception) -> str:
@@ -90,7 +63,7 @@ class PlannerSession(Waitable):
         self._playing, self._fast_forward, self._stop, self._restart = False, False, False, True
         self._finished, self._last_point, self._paused_reason = False, "none", "ready"
         self._delay_s = self._published_at = self._planning_before = 0.0
-        self._count, self._step = _Counts(), 0
+        self._count, self._step = PointCounts(), 0
         self._snapshot: TreeSnapshot | None = None
         self._snapshot_serial = 0
         self._runner: EpisodeRunner | None = None

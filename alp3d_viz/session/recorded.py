@@ -42,7 +42,7 @@ from alp3d_core.events import (
 from alp3d_core.planning import TreeRebuilder, TreeSnapshot, split_backups
 from alp3d_core.robot import build_scene
 from alp3d_core.world_models.latent import LatentWorldModel, load_latent_world_model
-from alp3d_viz.session.base import GRANULARITIES, STOPS, SessionStatus, Waitable
+from alp3d_viz.session.base import GRANULARITIES, STOPS, PointCounts, SessionStatus, Waitable
 
 __all__ = ["KEYFRAME_EVERY", "RecordedSession", "point_of"]
 
@@ -88,6 +88,22 @@ def _marks_of(events: Sequence[Event]) -> tuple[tuple[int, str], ...]:
                  if isinstance(e, StepStarted))[:40]
 
 
+def _counts_at(events: Sequence[Event], points: Sequence[str | None]) -> np.ndarray:
+    """The status line's counters at every position (row = events applied): cycles,
+    simulations, the simulations of the last or current cycle, all simulations, and whether
+    a cycle is under way; counted as a live session counts them (per episode)."""
+    counts = PointCounts()
+    out = np.zeros((len(events) + 1, 5), dtype=np.int64)
+    for i, (e, p) in enumerate(zip(events, points)):
+        if isinstance(e, EpisodeStarted):
+            counts.new_episode()
+        if p:
+            counts.count(p)
+        out[i + 1] = (counts.cycles, counts.simulations, counts.cycle_simulations,
+                      counts.total_simulations, counts.in_cycle)
+    return out
+
+
 class RecordedSession(Waitable):
     """Plays a list of events into sinks under UI commands."""
 
@@ -104,10 +120,7 @@ class RecordedSession(Waitable):
         self._config = config_from_dict(AgentConfig, cfg)
         self.seed, self.episode = self._first.seed, self._first.episode
         self._points = [point_of(e) for e in self.events]
-        points = np.array([p or "" for p in self._points])
-        # Counters at every position (index = events applied), for the status line.
-        self._cycles_at = np.concatenate([[0], np.cumsum(points == "cycle")])
-        self._sims_at = np.concatenate([[0], np.cumsum(points == "simulation")])
+        self._counts_at = _counts_at(self.events, self._points)
         step_of = np.array([e.step if isinstance(e, StepStarted) else 0 for e in self.events])
         self._step_at = np.concatenate([[-1], np.maximum.accumulate(np.where(
             step_of > 0, np.arange(len(step_of)), -1))])  # index of the last StepStarted
@@ -309,9 +322,13 @@ class RecordedSession(Waitable):
             step = self.events[last_start].step if last_start >= 0 else 0  # type: ignore[attr-defined]
             last = next((p for p in reversed(self._points[max(0, pos - 200):pos]) if p),
                         "start")
+            cycles, sims, cycle_sims, total, in_cycle = (int(x) for x in self._counts_at[pos])
+            mcts = self._config.mcts
             return SessionStatus(self._config.variant, self.seed, self.episode, step,
-                                 self._playing, pos >= n, last, int(self._cycles_at[pos]),
-                                 int(self._sims_at[pos]), self._reason,
+                                 self._playing, pos >= n, last, cycles, sims, self._reason,
+                                 total_simulations=total, planning=bool(in_cycle),
+                                 cycle_simulations=cycle_sims,
+                                 budget=0 if mcts.budget_seconds is not None else mcts.budget_sims,
                                  position=f"event {pos} of {n}")
 
     @property
