@@ -629,3 +629,32 @@ def test_the_status_counts_a_recordings_cycles_as_a_live_run_does(tmp_path: Path
         assert "in cycle 2, 1 simulation of 24 so far" in status_text(st, session.snapshot()[1])
     finally:
         session.close()
+
+
+def test_a_position_entered_on_the_scrub_bar_survives_a_redraw_before_its_seek(
+        recording) -> None:
+    """The draw loop moves the scrub bar to the session's position. It must not write that
+    over a position the user has just entered whose seek has not run yet: the entry was
+    lost (about one move in twenty in the bench had to be sent again)."""
+    _, _, events = recording
+    session = RecordedSession(events)
+    app = LiveApp(session.config, port=free_port(), session=session, start_playing=False)
+    try:
+        tab = app.run_tab
+        assert tab.scrub is not None
+        tab.follow(session)
+        target = session.length // 2
+        # As viser takes the page's message: it sets the value, then runs the callbacks.
+        tab.scrub._impl.value = target
+        tab.follow(session)  # a redraw in between
+        assert tab.scrub.value == target
+        for callback in tab.scrub._impl.update_cb:
+            callback(None)
+        assert session.position == target
+        tab.follow(session)
+        assert tab.scrub.value == target
+        session.step("cycle")  # the session moves: the bar follows
+        tab.follow(session)
+        assert tab.scrub.value == session.position != target
+    finally:
+        app.close()

@@ -54,12 +54,19 @@ class RunTab:
     workspace_img: viser.GuiImageHandle
     wrist_img: viser.GuiImageHandle
     scrub: viser.GuiSliderHandle[int] | None = None  # a recording's position, in events
+    followed: int = -1  # the session's position the scrub bar was last moved to
 
     def follow(self, session: Session) -> None:
-        """Move the scrub bar to where the session is (without seeking again)."""
+        """Move the scrub bar to where the session is, once each time the session moves
+        (without seeking again). Only then: a position the user has just entered, whose seek
+        has not run yet, differs from the session's, and writing the session's over it would
+        lose the entry (the draw loop runs beside the GUI's callbacks)."""
         if self.scrub is not None and isinstance(session, Rewindable):
-            if int(self.scrub.value) != session.position:
-                self.scrub.value = session.position  # type: ignore[misc]
+            position = session.position
+            if position != self.followed:
+                self.followed = position
+                if int(self.scrub.value) != position:
+                    self.scrub.value = position  # type: ignore[misc]
 
 
 def build_run_tab(gui: Any, session: Session, speed_now: float) -> RunTab:
