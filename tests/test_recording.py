@@ -658,3 +658,21 @@ def test_a_position_entered_on_the_scrub_bar_survives_a_redraw_before_its_seek(
         assert tab.scrub.value == session.position != target
     finally:
         app.close()
+
+
+def test_a_refused_scrub_value_puts_the_bar_back_where_the_session_is(recording) -> None:
+    """A raw message may set the bar past the recording's end: no seek, and the bar shows the
+    session's position again at once (the draw loop only follows the session's moves)."""
+    _, _, events = recording
+    session = RecordedSession(events)
+    app = LiveApp(session.config, port=free_port(), session=session, start_playing=False)
+    try:
+        tab = app.run_tab
+        assert tab.scrub is not None
+        before = session.position
+        tab.scrub._impl.value = session.length + 10**6  # as viser takes a raw message
+        for callback in tab.scrub._impl.update_cb:
+            callback(None)
+        assert session.position == before and tab.scrub.value == before
+    finally:
+        app.close()

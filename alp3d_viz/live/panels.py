@@ -103,8 +103,9 @@ def build_run_tab(gui: Any, session: Session, speed_now: float) -> RunTab:
         @scrub.on_update
         def _(_e: Any) -> None:
             wanted = whole(scrub.value)  # a raw message may send anything: only a position
-            if isinstance(wanted, int) and 0 <= wanted <= session.length \
-                    and wanted != session.position:
+            if not (isinstance(wanted, int) and 0 <= wanted <= session.length):
+                scrub.value = session.position  # refused: the bar shows where the session is
+            elif wanted != session.position:
                 session.seek(wanted)
     blank = np.zeros((120, 160, 3), np.uint8)
     return RunTab(steps=steps, stop=stop, frame=frame, speed=speed,

@@ -88,11 +88,11 @@ def status_text(st: SessionStatus, snap: TreeSnapshot | None) -> str:
             tree += (f" · **tree-size cap reached** ({snap.size:,} nodes this episode, cap "
                      f"{st.node_cap:,}): simulations go on, the tree no longer grows")
     sims = f"{st.cycle_simulations} simulation{'' if st.cycle_simulations == 1 else 's'}"
-    if st.planning:  # paused (or running) inside a cycle: the one under way
+    if st.planning and not st.running:  # paused inside a cycle: the one under way
         of = f" of {st.budget}" if st.budget else ""
         cycle = f"in cycle {st.cycles + 1}, {sims}{of} so far{tree}"
-    elif st.cycles:
-        cycle = f"cycle {st.cycles} done, {sims}{tree}"
+    elif st.cycles:  # while a cycle runs, the state above gives its count
+        cycle = f"cycle {st.cycles} done{'' if st.planning else ', ' + sims}{tree}"
     else:
         cycle = "no planning cycle yet"
     hint = ""

@@ -16,7 +16,7 @@ from alp3d_core.planning import TreeSnapshot
 from alp3d_core.world_models.latent import LatentWorldModel
 
 __all__ = ["GRANULARITIES", "STOPS", "PointCounts", "Rewindable", "Session", "SessionStatus",
-           "Waitable", "change_message", "settings_change"]
+           "Waitable", "change_message", "cycle_budget", "settings_change"]
 
 # Pause points, finest first. Stepping "one X" runs until the next pause point in STOPS[X]:
 # the next X (a simulation step also stops at a cycle end, since greedy agents have none).
@@ -52,6 +52,11 @@ class PointCounts:
         """Counts of an episode start afresh; the session's go on."""
         self.cycles = self.simulations = self.cycle_simulations = 0
         self.in_cycle = False
+
+
+def cycle_budget(mcts: MCTSConfig) -> int:
+    """Simulations per planning cycle in force, for the status line (0: a wall-clock budget)."""
+    return 0 if mcts.budget_seconds is not None else mcts.budget_sims
 
 
 @dataclass(frozen=True, slots=True)

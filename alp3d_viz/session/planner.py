@@ -25,6 +25,7 @@ from alp3d_viz.session.base import (
     SessionStatus,
     Waitable,
     change_message,
+    cycle_budget,
     settings_change,
 )
 
@@ -160,7 +161,7 @@ class PlannerSession(Waitable):
                 planned, c.total_simulations,
                 running=self._playing or self._step_until is not None or self._fast_forward,
                 planning=c.in_cycle, cycle_simulations=c.cycle_simulations,
-                budget=0 if mcts.budget_seconds is not None else mcts.budget_sims,
+                budget=cycle_budget(mcts),
                 node_cap=mcts.max_nodes)
 
     def latent_model(self) -> LatentWorldModel | None:

@@ -42,7 +42,14 @@ from alp3d_core.events import (
 from alp3d_core.planning import TreeRebuilder, TreeSnapshot, split_backups
 from alp3d_core.robot import build_scene
 from alp3d_core.world_models.latent import LatentWorldModel, load_latent_world_model
-from alp3d_viz.session.base import GRANULARITIES, STOPS, PointCounts, SessionStatus, Waitable
+from alp3d_viz.session.base import (
+    GRANULARITIES,
+    STOPS,
+    PointCounts,
+    SessionStatus,
+    Waitable,
+    cycle_budget,
+)
 
 __all__ = ["KEYFRAME_EVERY", "RecordedSession", "point_of"]
 
@@ -323,12 +330,11 @@ class RecordedSession(Waitable):
             last = next((p for p in reversed(self._points[max(0, pos - 200):pos]) if p),
                         "start")
             cycles, sims, cycle_sims, total, in_cycle = (int(x) for x in self._counts_at[pos])
-            mcts = self._config.mcts
             return SessionStatus(self._config.variant, self.seed, self.episode, step,
                                  self._playing, pos >= n, last, cycles, sims, self._reason,
                                  total_simulations=total, planning=bool(in_cycle),
                                  cycle_simulations=cycle_sims,
-                                 budget=0 if mcts.budget_seconds is not None else mcts.budget_sims,
+                                 budget=cycle_budget(self._config.mcts),
                                  position=f"event {pos} of {n}")
 
     @property
