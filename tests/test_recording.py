@@ -11,7 +11,9 @@ import subprocess
 import sys
 import time
 import zlib
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -43,6 +45,7 @@ from alp3d_core.events import (
 )
 from alp3d_core.events.codec import event_to_dict
 from alp3d_viz.live.app import LiveApp
+from alp3d_viz.live.panels import RunTab
 from alp3d_viz.live.tables import status_text
 from alp3d_viz.live.view_state import ViewState
 from alp3d_viz.record.codec import decode_event, encode_event
@@ -631,48 +634,55 @@ def test_the_status_counts_a_recordings_cycles_as_a_live_run_does(tmp_path: Path
         session.close()
 
 
+@pytest.fixture()
+def scrubbing(recording) -> Iterator[tuple[RecordedSession, RunTab]]:
+    """A recording in the debugger, and its Run tab with the scrub bar."""
+    _, _, events = recording
+    session = RecordedSession(events)
+    app = LiveApp(session.config, port=free_port(), session=session, start_playing=False)
+    try:
+        assert app.run_tab.scrub is not None
+        yield session, app.run_tab
+    finally:
+        app.close()
+
+
+def _from_the_page(scrub: Any, value: int) -> None:
+    """As viser takes the page's message, first part: the value is set (callbacks next)."""
+    scrub._impl.value = value
+
+
+def _callbacks(scrub: Any) -> None:
+    """The second part: the update callbacks run."""
+    for callback in scrub._impl.update_cb:
+        callback(None)
+
+
 def test_a_position_entered_on_the_scrub_bar_survives_a_redraw_before_its_seek(
-        recording) -> None:
+        scrubbing) -> None:
     """The draw loop moves the scrub bar to the session's position. It must not write that
     over a position the user has just entered whose seek has not run yet: the entry was
     lost (about one move in twenty in the bench had to be sent again)."""
-    _, _, events = recording
-    session = RecordedSession(events)
-    app = LiveApp(session.config, port=free_port(), session=session, start_playing=False)
-    try:
-        tab = app.run_tab
-        assert tab.scrub is not None
-        tab.follow(session)
-        target = session.length // 2
-        # As viser takes the page's message: it sets the value, then runs the callbacks.
-        tab.scrub._impl.value = target
-        tab.follow(session)  # a redraw in between
-        assert tab.scrub.value == target
-        for callback in tab.scrub._impl.update_cb:
-            callback(None)
-        assert session.position == target
-        tab.follow(session)
-        assert tab.scrub.value == target
-        session.step("cycle")  # the session moves: the bar follows
-        tab.follow(session)
-        assert tab.scrub.value == session.position != target
-    finally:
-        app.close()
+    session, tab = scrubbing
+    tab.follow(session)
+    target = session.length // 2
+    _from_the_page(tab.scrub, target)
+    tab.follow(session)  # a redraw in between
+    assert tab.scrub.value == target
+    _callbacks(tab.scrub)
+    assert session.position == target
+    tab.follow(session)
+    assert tab.scrub.value == target
+    session.step("cycle")  # the session moves: the bar follows
+    tab.follow(session)
+    assert tab.scrub.value == session.position != target
 
 
-def test_a_refused_scrub_value_puts_the_bar_back_where_the_session_is(recording) -> None:
+def test_a_refused_scrub_value_puts_the_bar_back_where_the_session_is(scrubbing) -> None:
     """A raw message may set the bar past the recording's end: no seek, and the bar shows the
     session's position again at once (the draw loop only follows the session's moves)."""
-    _, _, events = recording
-    session = RecordedSession(events)
-    app = LiveApp(session.config, port=free_port(), session=session, start_playing=False)
-    try:
-        tab = app.run_tab
-        assert tab.scrub is not None
-        before = session.position
-        tab.scrub._impl.value = session.length + 10**6  # as viser takes a raw message
-        for callback in tab.scrub._impl.update_cb:
-            callback(None)
-        assert session.position == before and tab.scrub.value == before
-    finally:
-        app.close()
+    session, tab = scrubbing
+    before = session.position
+    _from_the_page(tab.scrub, session.length + 10**6)
+    _callbacks(tab.scrub)
+    assert session.position == before and tab.scrub.value == before
